@@ -1,0 +1,24 @@
+# Reproduction of Zheng et al. (2023), Symmetry 15, 562. Run with `make reproduce`.
+# Thin on purpose: configuration and its validation, the stage rule files, the default target.
+
+configfile: "config/config.yaml"
+
+
+# Every rule runs in the same environment (see workflow/envs/isolator.yaml and environment.lock).
+conda: "workflow/envs/isolator.yaml"
+
+
+include: "workflow/rules/common.smk"
+
+
+for _rules in STAGE_RULE_FILES:
+
+    include: _rules
+
+
+rule all:
+    default_target: True
+    input:
+        FINAL_TARGETS,
+        "results/claims/claims.csv",
+        "results/report/index.html",

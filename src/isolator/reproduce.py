@@ -1,0 +1,371 @@
+"""Stage computations of the first two stages: stiffness sizing and IK verification.
+
+Each ``*_stage`` function takes plain config mappings and the claims registry, computes every
+quantity from the model, and returns its tables and the :class:`~isolator.claims.Verdict` list.
+The Snakemake scripts only read inputs, call these, and write outputs.
+
+Conventions: dual quaternions ``x = (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)``, vector parts
+first; Euler angles of Eq. 17 in degrees in the config; mm, N, N/mm.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .claims import PrintedComparison, Verdict, compare_printed, max_abs_error, paper_value
+from .geometry import PAPER_DIMENSIONS, joints_from_formula, load_geometry
+from .kinematics import leg_lengths
+from .model import quadratic_system
+from .quaternion import (
+    dual_part_eq48,
+    dual_quaternion_from_pose,
+    euler_from_rotation,
+    pose_from_dual_quaternion,
+    quaternion_from_rotation,
+    rotation_from_euler,
+    unit_dual_quaternion_residual,
+)
+from .stiffness import cartesian_stiffness, size_isolator, stiffness_ratios
+
+__all__ = ["stiffness_stage", "ratio_curve", "ik_stage", "pose_record"]
+
+
+def _verdict_of(cmp: PrintedComparison) -> str:
+    return "reproduced" if cmp.passed else "not_reproduced"
+
+
+def ratio_curve(geometry_cfg: Mapping[str, Any], start: float, stop: float, num: int) -> pd.DataFrame:
+    """Fig. 6 data: Eq. 43 ratios and, as an independent route, those of ``K = J^T k J``.
+
+    For each angle the joints are rebuilt by the Sec. 2.2 formulas with the config's ``h, u, d, s``
+    and the nominal pose is ``P = (0, 0, h)``, ``R = I``.
+    """
+    th = np.linspace(start, stop, int(num))
+    r1, r2 = stiffness_ratios(th)
+    dims = {k: float(geometry_cfg.get(k, v)) for k, v in PAPER_DIMENSIONS.items() if k != "theta_deg"}
+    kx, ky = [], []
+    for t in th:
+        a, b = joints_from_formula(theta_deg=float(t), **dims)
+        g = load_geometry({"variant": "custom", "joints": {"a": a, "b": b}, "theta_deg": float(t), **dims})
+        K = cartesian_stiffness(g, 1.0, g.nominal_position, np.eye(3))
+        kx.append(K[0, 0] / K[2, 2])
+        ky.append(K[1, 1] / K[2, 2])
+    return pd.DataFrame({"theta_deg": th, "r_k1": r1, "r_k2": r2, "K_ratio_x_z": kx, "K_ratio_y_z": ky})
+
+
+def stiffness_stage(
+    geometry_cfg: Mapping[str, Any], stiffness_cfg: Mapping[str, Any], registry: Mapping[str, Any]
+) -> tuple[pd.DataFrame, pd.DataFrame, list[Verdict]]:
+    """Sec. 4.1 sizing (Eqs. 41-45), the Fig. 6 curve, and verdicts S1-S5 and G1.
+
+    Returns
+    -------
+    sizing : DataFrame
+        Columns ``quantity, value, unit, source``.
+    curve : DataFrame
+        See :func:`ratio_curve`.
+    verdicts : list of Verdict
+    """
+    g = load_geometry(geometry_cfg)
+    k_s, k_m, load = (float(stiffness_cfg[k]) for k in ("k_s", "k_m", "rated_load"))
+    sz = size_isolator(g, k_s, k_m, load)
+    K_names = ("K_xx", "K_yy", "K_zz", "K_rxrx", "K_ryry", "K_rzrz")
+    K_units = ("N/mm",) * 3 + ("N mm/rad",) * 3
+    rows = [
+        ("theta_deg", sz.theta_deg, "deg", "config (Sec. 4.1)"),
+        ("theta_balanced_deg", sz.theta_balanced_deg, "deg", "Eq. 44 with Eq. 43: r_k2 = 1"),
+        ("k_d", sz.k_d, "N/mm", "Eq. 45"),
+        ("k_z", sz.k_z, "N/mm", "Eq. 41 with k_n = k_d"),
+        ("k_x", sz.k_x, "N/mm", "Eq. 42 with k_n = k_d"),
+        ("k_y", sz.k_y, "N/mm", "Eq. 42 with k_n = k_d"),
+        ("r_k1", sz.r_k1, "1", "Eq. 43"),
+        ("r_k2", sz.r_k2, "1", "Eq. 43"),
+        ("isolator_stiffness", sz.isolator_stiffness, "N/mm", "k_z (vertical, the rated-load direction)"),
+        ("rated_load", sz.rated_load, "N", "config (Sec. 4.1)"),
+        ("deformation", sz.deformation, "mm", "rated_load / isolator_stiffness"),
+        ("l0_printed_formula", sz.l0_printed_formula, "mm", "h / cos(theta) - 2 s as printed"),
+        ("l0_sin_reading", g.h / math.sin(math.radians(g.theta_deg)) - 2 * g.s, "mm", "h / sin(theta) - 2 s"),
+        ("l0_joints", sz.l0_joints, "mm", "mean nominal leg length from the joints (Eq. 46)"),
+        ("l_min", sz.l_min, "mm", "Eq. 46 at P = (0, 0, h - deformation)"),
+        ("l_max", sz.l_max, "mm", "Eq. 46 at P = (0, 0, h + deformation)"),
+        ("l_min_printed_reading", sz.l_min_printed_reading, "mm", "l0_joints - deformation / sin(theta)"),
+        ("l_max_printed_reading", sz.l_max_printed_reading, "mm", "l0_joints + deformation / sin(theta)"),
+        *[(n, v, u, "K = J^T diag(k_d) J at nominal pose") for n, v, u in zip(K_names, sz.K_diag, K_units, strict=True)],
+        ("K_ratio_x_z", sz.K_ratio_x_z, "1", "K_xx / K_zz"),
+    ]
+    sizing = pd.DataFrame(rows, columns=["quantity", "value", "unit", "source"])
+    sw = stiffness_cfg["theta_sweep_deg"]
+    curve = ratio_curve(geometry_cfg, sw["start"], sw["stop"], sw["num"])
+
+    art = "results/stiffness/sizing.csv"
+    verdicts: list[Verdict] = []
+    # S1: theta at r_k2 = 1 (printed as an integer, 34 deg).
+    pv = paper_value(registry, "S1")["theta_deg"]
+    cmp = compare_printed(sz.theta_balanced_deg, pv)
+    verdicts.append(
+        Verdict(
+            "S1",
+            {"theta_deg": sz.theta_balanced_deg},
+            _verdict_of(cmp),
+            f"Eq. 43 gives r_k2 = (2/3) cot(theta) >= r_k1 for all theta, so Eq. 44 means r_k2 = 1, "
+            f"theta* = atan(2/3) = {sz.theta_balanced_deg:.3f} deg (exact, sympy); {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # S2: isolator stiffness.
+    pv = paper_value(registry, "S2")["stiffness_N_per_mm"]
+    cmp = compare_printed(sz.isolator_stiffness, pv)
+    alt_ky = float(4 * k_m * math.cos(math.radians(g.theta_deg)))
+    alt_kz = float(6 * k_m * math.sin(math.radians(g.theta_deg)))
+    verdicts.append(
+        Verdict(
+            "S2",
+            {"stiffness_N_per_mm": sz.isolator_stiffness, "k_d": sz.k_d, "k_x": sz.k_x, "k_y": sz.k_y},
+            _verdict_of(cmp),
+            f"Eq. 45 gives k_d = {sz.k_d:.2f} N/mm and Eqs. 41-42 k_z = {sz.k_z:.1f}, k_x = {sz.k_x:.1f}, "
+            f"k_y = {sz.k_y:.1f} N/mm; the printed 280 is reproduced only by using k_m in place of k_d "
+            f"(4 k_m cos(theta) = {alt_ky:.1f}, 6 k_m sin(theta) = {alt_kz:.1f}); {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # S3: static deformation under the rated load.
+    pv = paper_value(registry, "S3")["deformation_mm"]
+    cmp = compare_printed(sz.deformation, pv)
+    verdicts.append(
+        Verdict(
+            "S3",
+            {"deformation_mm": sz.deformation},
+            _verdict_of(cmp),
+            f"{load:g} N / k_z = {sz.deformation:.2f} mm with k_z of Eqs. 41, 45; the printed 7.2 mm follows "
+            f"from the printed 280 N/mm only approximately ({load / 280:.2f} mm) and from "
+            f"4 k_m cos(theta) = {alt_ky:.1f} N/mm as {load / alt_ky:.2f} mm; {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # S4: leg-length range.
+    pv = paper_value(registry, "S4")
+    ours = {"l_min_mm": sz.l_min, "l_max_mm": sz.l_max}
+    cmp = compare_printed([sz.l_min, sz.l_max], [pv["l_min_mm"], pv["l_max_mm"]])
+    half = 0.5 * (pv["l_max_mm"] - pv["l_min_mm"])
+    verdicts.append(
+        Verdict(
+            "S4",
+            ours,
+            _verdict_of(cmp),
+            f"IK (Eq. 46) with the platform moved vertically by +-{sz.deformation:.2f} mm (the S3 deformation) "
+            f"gives {sz.l_min:.1f}-{sz.l_max:.1f} mm; the printed range is 160 +- {half:.2f} mm and "
+            f"{half:.2f} = 7.2 / sin(theta) = {7.2 / math.sin(math.radians(g.theta_deg)):.2f}, which divides "
+            f"by sin(theta) where the leg geometry multiplies (a leg changes by about delta sin(theta)); {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # S5: initial outrigger length.
+    pv = paper_value(registry, "S5")["l0_mm"]
+    cmp = compare_printed(sz.l0_printed_formula, pv)
+    l0_sin = g.h / math.sin(math.radians(g.theta_deg)) - 2 * g.s
+    verdicts.append(
+        Verdict(
+            "S5",
+            {"l0_mm": sz.l0_printed_formula, "l0_joints_mm": sz.l0_joints},
+            _verdict_of(cmp),
+            f"The printed relation h/cos(theta) - 2s gives {sz.l0_printed_formula:.2f} mm, not 160; "
+            f"h/sin(theta) - 2s = {l0_sin:.2f} mm and the nominal legs of the joint table "
+            f"(P = (0, 0, h), Eq. 46) are {sz.l0_joints:.2f} mm, both about 160; {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # G1: joint table against the Sec. 2.2 formulas.
+    pv = paper_value(registry, "G1")
+    a_f, b_f = joints_from_formula(g.h, g.u, g.d, g.s, g.theta_deg)
+    cmp = compare_printed(np.vstack([a_f, b_f]), pv["a"] + pv["b"])
+    worst = np.vstack([a_f, b_f]).ravel()[cmp.worst]
+    printed = np.ravel(np.asarray(pv["a"] + pv["b"], dtype=float))[cmp.worst]
+    verdicts.append(
+        Verdict(
+            "G1",
+            {"a": a_f, "b": b_f},
+            _verdict_of(cmp),
+            f"Sec. 2.2 formulas evaluated at h, u, d, s, theta = {g.h:g}, {g.u:g}, {g.d:g}, {g.s:g}, "
+            f"{g.theta_deg:g} deg differ from the printed table by at most {cmp.max_abs_error:.3f} mm; the binding "
+            f"entry is {worst:.3f} printed as {printed:g} (rounding the radius first, "
+            f"(u + s cos(theta)) = {g.u + g.s * math.cos(math.radians(g.theta_deg)):.2f} -> 84.5, reproduces it); "
+            f"results/stiffness/sizing.csv and config/claims.yaml.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    return sizing, curve, verdicts
+
+
+def pose_record(P: Any, euler_deg: Any) -> dict[str, Any]:
+    """R (Eq. 17), q_r, q_d (this project's sign) and q_d by Eq. 48 as printed for a pose."""
+    R = rotation_from_euler(euler_deg, degrees=True)
+    x = dual_quaternion_from_pose(P, R)
+    return {
+        "P": list(map(float, P)),
+        "euler_deg": list(map(float, euler_deg)),
+        "R": R,
+        "q_r": x[:4],
+        "q_d": x[4:],
+        "q_d_eq48": dual_part_eq48(P, x[:4]),
+        "x": x,
+    }
+
+
+def ik_stage(
+    geometry_cfg: Mapping[str, Any],
+    test_pose: Mapping[str, Any],
+    initial_guess: Mapping[str, Any],
+    registry: Mapping[str, Any],
+) -> tuple[dict[str, Any], list[Verdict]]:
+    """IK verification at the test pose of Sec. 4.3 and verdicts K1-K5, K9.
+
+    Returns
+    -------
+    record : dict
+        JSON-ready: pose, R, leg lengths, q_r, q_d, C, the initial guess in dual-quaternion form,
+        checks of the printed (q_r, q_d).
+    verdicts : list of Verdict
+    """
+    g = load_geometry(geometry_cfg)
+    tp = pose_record(test_pose["P"], test_pose["euler_deg"])
+    ig = pose_record(initial_guess["P"], initial_guess["euler_deg"])
+    lengths = leg_lengths(g, tp["P"], tp["R"])
+    _, C = quadratic_system(g, lengths)
+    art = "results/ik/test_pose.json"
+
+    # Readings of the printed R: the same Euler formula with the angles taken as radians.
+    R_rad = rotation_from_euler(test_pose["euler_deg"], degrees=False)
+    pv_R = np.asarray(paper_value(registry, "K1")["R"], dtype=float)
+    # Printed (q_r, q_d): what pose do they encode?
+    pv_qr = np.asarray(paper_value(registry, "K3")["q_r"], dtype=float)
+    pv_qd = np.asarray(paper_value(registry, "K4")["q_d"], dtype=float)
+    x_printed = np.concatenate([pv_qr, pv_qd])
+    P_printed, R_printed = pose_from_dual_quaternion(x_printed)
+    printed_unit = unit_dual_quaternion_residual(x_printed)
+    qr_from_printed_R = quaternion_from_rotation(pv_R)
+
+    record: dict[str, Any] = {
+        "convention": "x = (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0); q_d = P q_r / 2; Euler by Eq. 17",
+        "geometry": g.name,
+        "test_pose": {k: tp[k] for k in ("P", "euler_deg", "R", "q_r", "q_d", "q_d_eq48")},
+        "leg_lengths_mm": lengths,
+        "C": C,
+        "initial_guess": {k: ig[k] for k in ("P", "euler_deg", "R", "q_r", "q_d", "q_d_eq48")},
+        "checks": {
+            "R_with_angles_in_radians": R_rad,
+            "printed_R_minus_radians_reading_max_abs": float(np.abs(pv_R - R_rad).max()),
+            "printed_R_orthonormality_error": float(np.abs(pv_R.T @ pv_R - np.eye(3)).max()),
+            "q_r_of_printed_R": qr_from_printed_R,
+            "printed_x_unit_residual": printed_unit,
+            "printed_x_position": P_printed,
+            "printed_x_euler_deg": euler_from_rotation(R_printed, degrees=True),
+        },
+    }
+
+    verdicts: list[Verdict] = []
+    # K1: R.
+    cmp = compare_printed(tp["R"], paper_value(registry, "K1")["R"])
+    err = cmp.max_abs_error
+    err_rad = float(np.abs(pv_R - R_rad).max())
+    verdicts.append(
+        Verdict(
+            "K1",
+            {"R": tp["R"]},
+            _verdict_of(cmp),
+            f"Eq. 17 at {tuple(tp['euler_deg'])} deg gives a near-identity R (max |diff| to the printed {err:.3f}); the "
+            f"printed matrix is close to Eq. 17 with the angles read as radians (max |diff| {err_rad:.4f}, "
+            f"still beyond the printed digits); {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # K2: leg lengths.
+    pv = paper_value(registry, "K2")["l_mm"]
+    cmp = compare_printed(lengths, pv)
+    err = cmp.max_abs_error
+    verdicts.append(
+        Verdict(
+            "K2",
+            {"l_mm": lengths},
+            _verdict_of(cmp),
+            f"Eq. 46 with R of Eq. 17 in degrees and the {g.name} joints; max |diff| {err:.2e} mm against "
+            f"the printed lengths (so the lengths were computed with degrees, unlike the printed R); {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # K3: q_r.
+    cmp = compare_printed(tp["q_r"], paper_value(registry, "K3")["q_r"])
+    err = cmp.max_abs_error
+    e_p = record["checks"]["printed_x_euler_deg"]
+    verdicts.append(
+        Verdict(
+            "K3",
+            {"q_r": tp["q_r"]},
+            _verdict_of(cmp),
+            f"q_r of R (Eq. 17, degrees) by inverting Eq. 20 differs by up to {err:.4f}; the printed q_r "
+            f"has norm {math.sqrt(printed_unit[0] + 1):.5f} and encodes Euler angles "
+            f"({e_p[0]:.2f}, {e_p[1]:.2f}, {e_p[2]:.2f}) deg, not {tuple(tp['euler_deg'])}; {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # K4: q_d.
+    cmp = compare_printed(tp["q_d"], paper_value(registry, "K4")["q_d"])
+    err = cmp.max_abs_error
+    err48 = max_abs_error(tp["q_d_eq48"], pv_qd)
+    verdicts.append(
+        Verdict(
+            "K4",
+            {"q_d": tp["q_d"], "q_d_eq48": tp["q_d_eq48"]},
+            _verdict_of(cmp),
+            f"q_d = P q_r / 2 (Eq. 21) differs from the printed q_d by up to {err:.3f} (Eq. 48's sign: "
+            f"{err48:.3f}); the printed (q_r, q_d) decode to P = ({P_printed[0]:.2f}, {P_printed[1]:.2f}, "
+            f"{P_printed[2]:.2f}) mm with q_r.q_d = {printed_unit[1]:.3f} (unit constraint of Eq. 24); {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # K5: C.
+    pv = paper_value(registry, "K5")["C"]
+    cmp = compare_printed(C, pv)
+    err = cmp.max_abs_error
+    verdicts.append(
+        Verdict(
+            "K5",
+            {"C": C},
+            _verdict_of(cmp),
+            f"C_i = |a_i|^2 + |b_i|^2 - l_i^2 (Eq. 27) with the IK lengths, C_7 = -1, C_8 = 0 (Eq. 31); "
+            f"max |diff| {err:.3f}; {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    # K9: initial guess in dual-quaternion form.
+    pv = paper_value(registry, "K9")
+    err_r = max_abs_error(ig["q_r"], pv["q_r0"])
+    err_d = max_abs_error(ig["q_d"], pv["q_d0"])
+    cmp = compare_printed(np.concatenate([ig["q_r"], ig["q_d"]]), pv["q_r0"] + pv["q_d0"])
+    verdicts.append(
+        Verdict(
+            "K9",
+            {"q_r0": ig["q_r"], "q_d0": ig["q_d"]},
+            _verdict_of(cmp),
+            f"P0 = {tuple(ig['P'])} mm, Euler {tuple(ig['euler_deg'])} deg by Eqs. 17, 20, 21 give q_r0, q_d0 differing from "
+            f"the printed ones by up to {err_r:.4f} and {err_d:.3f}; {art}.",
+            cmp.worst_error,
+            cmp.worst_tolerance,
+        )
+    )
+    return record, verdicts
