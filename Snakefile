@@ -4,10 +4,6 @@
 configfile: "config/config.yaml"
 
 
-# Every rule runs in the same environment (see workflow/envs/isolator.yaml and environment.lock).
-conda: "workflow/envs/isolator.yaml"
-
-
 include: "workflow/rules/common.smk"
 
 

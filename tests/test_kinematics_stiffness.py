@@ -141,3 +141,13 @@ def test_radial_legs_give_no_torsional_stiffness(formula_geometry):
     g = formula_geometry
     K = cartesian_stiffness(g, 1.0, g.nominal_position, np.eye(3))
     assert abs(K[5, 5]) < 1e-9
+
+
+def test_stiffness_matrix_ratio_of_radial_legs():
+    """Legs at angle theta, radial: K_xx/K_zz = K_yy/K_zz = cot(theta)^2 / 2; balance at atan(1/sqrt 2)."""
+    from isolator.reproduce import balanced_angle_stiffness_matrix, stiffness_matrix_ratios
+
+    cfg = {"u": 77, "d": 225, "s": 9}
+    for th in (20.0, 34.0, 50.0):
+        assert_allclose(stiffness_matrix_ratios(cfg, th), [0.5 / math.tan(math.radians(th)) ** 2] * 2, rtol=1e-12)
+    assert_allclose(balanced_angle_stiffness_matrix(cfg), math.degrees(math.atan(1 / math.sqrt(2))), atol=1e-8)

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy.optimize import brentq
 
 from .claims import PrintedComparison, Verdict, compare_printed, max_abs_error, paper_value
 from .geometry import PAPER_DIMENSIONS, joints_from_formula, load_geometry
@@ -32,29 +33,56 @@ from .quaternion import (
 )
 from .stiffness import cartesian_stiffness, size_isolator, stiffness_ratios
 
-__all__ = ["stiffness_stage", "ratio_curve", "ik_stage", "pose_record"]
+__all__ = [
+    "stiffness_stage",
+    "ratio_curve",
+    "stiffness_matrix_ratios",
+    "balanced_angle_stiffness_matrix",
+    "ik_stage",
+    "pose_record",
+]
 
 
 def _verdict_of(cmp: PrintedComparison) -> str:
     return "reproduced" if cmp.passed else "not_reproduced"
 
 
+def _layout_at_angle(geometry_cfg: Mapping[str, Any], theta_deg: float):
+    """Sec. 2.2 layout whose legs make the angle ``theta`` with the horizontal at the nominal pose.
+
+    ``u, d, s`` come from the config; the height is adapted,
+    ``h = (d - u - 2 s cos(theta)) tan(theta) + 2 s sin(theta)``, because with a fixed envelope the
+    leg angle is ``atan((h - 2 s sin(theta)) / (d - u - 2 s cos(theta)))`` whatever ``theta`` the
+    formulas are given. At the paper's inputs this gives h = 99.8 mm for theta = 34 deg.
+    """
+    dims = {k: float(geometry_cfg.get(k, v)) for k, v in PAPER_DIMENSIONS.items() if k not in ("theta_deg", "h")}
+    t = math.radians(theta_deg)
+    h = (dims["d"] - dims["u"] - 2 * dims["s"] * math.cos(t)) * math.tan(t) + 2 * dims["s"] * math.sin(t)
+    a, b = joints_from_formula(h=h, theta_deg=theta_deg, **dims)
+    return load_geometry({"variant": "custom", "joints": {"a": a, "b": b}, "theta_deg": theta_deg, "h": h, **dims})
+
+
+def stiffness_matrix_ratios(geometry_cfg: Mapping[str, Any], theta_deg: float) -> tuple[float, float]:
+    """``(K_xx / K_zz, K_yy / K_zz)`` of ``K = J^T k J`` for the layout of :func:`_layout_at_angle`."""
+    g = _layout_at_angle(geometry_cfg, theta_deg)
+    K = cartesian_stiffness(g, 1.0, g.nominal_position, np.eye(3))
+    return float(K[0, 0] / K[2, 2]), float(K[1, 1] / K[2, 2])
+
+
+def balanced_angle_stiffness_matrix(geometry_cfg: Mapping[str, Any]) -> float:
+    """Leg angle (deg) where ``max(K_xx, K_yy) = K_zz``: Eq. 44 decided on the stiffness matrix."""
+    return float(brentq(lambda t: max(stiffness_matrix_ratios(geometry_cfg, t)) - 1.0, 5.0, 85.0, xtol=1e-10))
+
+
 def ratio_curve(geometry_cfg: Mapping[str, Any], start: float, stop: float, num: int) -> pd.DataFrame:
     """Fig. 6 data: Eq. 43 ratios and, as an independent route, those of ``K = J^T k J``.
 
-    For each angle the joints are rebuilt by the Sec. 2.2 formulas with the config's ``h, u, d, s``
-    and the nominal pose is ``P = (0, 0, h)``, ``R = I``.
+    For each angle the layout of :func:`_layout_at_angle` is built and its stiffness matrix taken
+    at the nominal pose ``P = (0, 0, h)``, ``R = I``.
     """
     th = np.linspace(start, stop, int(num))
     r1, r2 = stiffness_ratios(th)
-    dims = {k: float(geometry_cfg.get(k, v)) for k, v in PAPER_DIMENSIONS.items() if k != "theta_deg"}
-    kx, ky = [], []
-    for t in th:
-        a, b = joints_from_formula(theta_deg=float(t), **dims)
-        g = load_geometry({"variant": "custom", "joints": {"a": a, "b": b}, "theta_deg": float(t), **dims})
-        K = cartesian_stiffness(g, 1.0, g.nominal_position, np.eye(3))
-        kx.append(K[0, 0] / K[2, 2])
-        ky.append(K[1, 1] / K[2, 2])
+    kx, ky = zip(*(stiffness_matrix_ratios(geometry_cfg, float(t)) for t in th), strict=True)
     return pd.DataFrame({"theta_deg": th, "r_k1": r1, "r_k2": r2, "K_ratio_x_z": kx, "K_ratio_y_z": ky})
 
 
@@ -74,11 +102,13 @@ def stiffness_stage(
     g = load_geometry(geometry_cfg)
     k_s, k_m, load = (float(stiffness_cfg[k]) for k in ("k_s", "k_m", "rated_load"))
     sz = size_isolator(g, k_s, k_m, load)
+    theta_K = balanced_angle_stiffness_matrix(geometry_cfg)
     K_names = ("K_xx", "K_yy", "K_zz", "K_rxrx", "K_ryry", "K_rzrz")
     K_units = ("N/mm",) * 3 + ("N mm/rad",) * 3
     rows = [
         ("theta_deg", sz.theta_deg, "deg", "config (Sec. 4.1)"),
         ("theta_balanced_deg", sz.theta_balanced_deg, "deg", "Eq. 44 with Eq. 43: r_k2 = 1"),
+        ("theta_balanced_K_deg", theta_K, "deg", "Eq. 44 on K = J^T k J (legs at angle theta)"),
         ("k_d", sz.k_d, "N/mm", "Eq. 45"),
         ("k_z", sz.k_z, "N/mm", "Eq. 41 with k_n = k_d"),
         ("k_x", sz.k_x, "N/mm", "Eq. 42 with k_n = k_d"),
@@ -113,7 +143,9 @@ def stiffness_stage(
             {"theta_deg": sz.theta_balanced_deg},
             _verdict_of(cmp),
             f"Eq. 43 gives r_k2 = (2/3) cot(theta) >= r_k1 for all theta, so Eq. 44 means r_k2 = 1, "
-            f"theta* = atan(2/3) = {sz.theta_balanced_deg:.3f} deg (exact, sympy); {art}.",
+            f"theta* = atan(2/3) = {sz.theta_balanced_deg:.3f} deg (exact, sympy); the stiffness matrix "
+            f"K = J^T k J of legs at angle theta balances instead at {theta_K:.2f} deg "
+            f"(K_xx/K_zz = cot^2(theta)/2 for radial legs); {art}.",
             cmp.worst_error,
             cmp.worst_tolerance,
         )

@@ -9,5 +9,7 @@ rule claims:
         "results/claims/claims.csv",
     log:
         "logs/claims/claims.log",
+    conda:
+        CONDA_ENV
     script:
         "../scripts/claims.py"

@@ -13,6 +13,8 @@ rule ik_verification:
         geometry=config["geometry"],
         test_pose=pose_param("test_pose"),
         initial_guess=pose_param("initial_guess"),
+    conda:
+        CONDA_ENV
     script:
         "../scripts/ik_verification.py"
 

@@ -17,6 +17,8 @@ rule model:
         geometry=config["geometry"],
         test_pose=pose_param("test_pose"),
         claim_ids=["M1", "K6", "K7", "K8"],
+    conda:
+        CONDA_ENV
     script:
         "../scripts/model_stage.py"
 

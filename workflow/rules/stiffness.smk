@@ -13,6 +13,8 @@ rule stiffness:
     params:
         geometry=config["geometry"],
         stiffness=config["stiffness"],
+    conda:
+        CONDA_ENV
     script:
         "../scripts/stiffness.py"
 
