@@ -1,0 +1,26 @@
+"""Snakemake entry point: the self-contained offline HTML report (isolator.report.write_report)."""
+
+import os
+
+from isolator.pipeline import job_logger
+from isolator.report import write_report
+
+sm = snakemake  # noqa: F821  (injected by Snakemake)
+log = job_logger(sm.log[0], "report")
+notebooks = list(sm.input.notebooks)
+config_files = list(sm.params.config_files)
+log.info("ledger %s, registry %s", sm.input.ledger, sm.input.registry)
+log.info("notebooks %s", notebooks)
+log.info("config files %s", config_files)
+counts = write_report(
+    sm.output.html,
+    template=sm.input.template,
+    ledger_path=sm.input.ledger,
+    registry_path=sm.input.registry,
+    notebooks=notebooks,
+    config_files=config_files,
+    root=os.getcwd(),
+    claims_copy=sm.output.claims,
+)
+log.info("verdict counts %s", counts)
+log.info("wrote %s and %s", sm.output.html, sm.output.claims)
