@@ -43,8 +43,10 @@ __all__ = [
 ]
 
 
-def _verdict_of(cmp: PrintedComparison) -> str:
-    return "reproduced" if cmp.passed else "not_reproduced"
+def _decide(claim_id: str, value: Any, cmp: PrintedComparison, evidence: str) -> Verdict:
+    """Verdict of a numeric claim from its element-wise comparison with the printed values."""
+    verdict = "reproduced" if cmp.passed else "not_reproduced"
+    return Verdict(claim_id, value, verdict, evidence, cmp.worst_error, cmp.worst_tolerance)
 
 
 def _layout_at_angle(geometry_cfg: Mapping[str, Any], theta_deg: float):
@@ -138,16 +140,14 @@ def stiffness_stage(
     pv = paper_value(registry, "S1")["theta_deg"]
     cmp = compare_printed(sz.theta_balanced_deg, pv)
     verdicts.append(
-        Verdict(
+        _decide(
             "S1",
             {"theta_deg": sz.theta_balanced_deg},
-            _verdict_of(cmp),
+            cmp,
             f"Eq. 43 gives r_k2 = (2/3) cot(theta) >= r_k1 for all theta, so Eq. 44 means r_k2 = 1, "
             f"theta* = atan(2/3) = {sz.theta_balanced_deg:.3f} deg (exact, sympy); the stiffness matrix "
             f"K = J^T k J of legs at angle theta balances instead at {theta_K:.2f} deg "
             f"(K_xx/K_zz = cot^2(theta)/2 for radial legs); {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # S2: isolator stiffness.
@@ -156,30 +156,26 @@ def stiffness_stage(
     alt_ky = float(4 * k_m * math.cos(math.radians(g.theta_deg)))
     alt_kz = float(6 * k_m * math.sin(math.radians(g.theta_deg)))
     verdicts.append(
-        Verdict(
+        _decide(
             "S2",
             {"stiffness_N_per_mm": sz.isolator_stiffness, "k_d": sz.k_d, "k_x": sz.k_x, "k_y": sz.k_y},
-            _verdict_of(cmp),
+            cmp,
             f"Eq. 45 gives k_d = {sz.k_d:.2f} N/mm and Eqs. 41-42 k_z = {sz.k_z:.1f}, k_x = {sz.k_x:.1f}, "
             f"k_y = {sz.k_y:.1f} N/mm; the printed 280 is reproduced only by using k_m in place of k_d "
             f"(4 k_m cos(theta) = {alt_ky:.1f}, 6 k_m sin(theta) = {alt_kz:.1f}); {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # S3: static deformation under the rated load.
     pv = paper_value(registry, "S3")["deformation_mm"]
     cmp = compare_printed(sz.deformation, pv)
     verdicts.append(
-        Verdict(
+        _decide(
             "S3",
             {"deformation_mm": sz.deformation},
-            _verdict_of(cmp),
+            cmp,
             f"{load:g} N / k_z = {sz.deformation:.2f} mm with k_z of Eqs. 41, 45; the printed 7.2 mm follows "
             f"from the printed 280 N/mm only approximately ({load / 280:.2f} mm) and from "
             f"4 k_m cos(theta) = {alt_ky:.1f} N/mm as {load / alt_ky:.2f} mm; {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # S4: leg-length range.
@@ -188,16 +184,14 @@ def stiffness_stage(
     cmp = compare_printed([sz.l_min, sz.l_max], [pv["l_min_mm"], pv["l_max_mm"]])
     half = 0.5 * (pv["l_max_mm"] - pv["l_min_mm"])
     verdicts.append(
-        Verdict(
+        _decide(
             "S4",
             ours,
-            _verdict_of(cmp),
+            cmp,
             f"IK (Eq. 46) with the platform moved vertically by +-{sz.deformation:.2f} mm (the S3 deformation) "
             f"gives {sz.l_min:.1f}-{sz.l_max:.1f} mm; the printed range is 160 +- {half:.2f} mm and "
             f"{half:.2f} = 7.2 / sin(theta) = {7.2 / math.sin(math.radians(g.theta_deg)):.2f}, which divides "
             f"by sin(theta) where the leg geometry multiplies (a leg changes by about delta sin(theta)); {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # S5: initial outrigger length.
@@ -205,15 +199,13 @@ def stiffness_stage(
     cmp = compare_printed(sz.l0_printed_formula, pv)
     l0_sin = g.h / math.sin(math.radians(g.theta_deg)) - 2 * g.s
     verdicts.append(
-        Verdict(
+        _decide(
             "S5",
             {"l0_mm": sz.l0_printed_formula, "l0_joints_mm": sz.l0_joints},
-            _verdict_of(cmp),
+            cmp,
             f"The printed relation h/cos(theta) - 2s gives {sz.l0_printed_formula:.2f} mm, not 160; "
             f"h/sin(theta) - 2s = {l0_sin:.2f} mm and the nominal legs of the joint table "
             f"(P = (0, 0, h), Eq. 46) are {sz.l0_joints:.2f} mm, both about 160; {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # G1: joint table against the Sec. 2.2 formulas.
@@ -223,17 +215,15 @@ def stiffness_stage(
     worst = np.vstack([a_f, b_f]).ravel()[cmp.worst]
     printed = np.ravel(np.asarray(pv["a"] + pv["b"], dtype=float))[cmp.worst]
     verdicts.append(
-        Verdict(
+        _decide(
             "G1",
             {"a": a_f, "b": b_f},
-            _verdict_of(cmp),
+            cmp,
             f"Sec. 2.2 formulas evaluated at h, u, d, s, theta = {g.h:g}, {g.u:g}, {g.d:g}, {g.s:g}, "
             f"{g.theta_deg:g} deg differ from the printed table by at most {cmp.max_abs_error:.3f} mm; the binding "
             f"entry is {worst:.3f} printed as {printed:g} (rounding the radius first, "
             f"(u + s cos(theta)) = {g.u + g.s * math.cos(math.radians(g.theta_deg)):.2f} -> 84.5, reproduces it); "
             f"results/stiffness/sizing.csv and config/claims.yaml.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     return sizing, curve, verdicts
@@ -311,15 +301,13 @@ def ik_stage(
     err = cmp.max_abs_error
     err_rad = float(np.abs(pv_R - R_rad).max())
     verdicts.append(
-        Verdict(
+        _decide(
             "K1",
             {"R": tp["R"]},
-            _verdict_of(cmp),
+            cmp,
             f"Eq. 17 at {tuple(tp['euler_deg'])} deg gives a near-identity R (max |diff| to the printed {err:.3f}); the "
             f"printed matrix is close to Eq. 17 with the angles read as radians (max |diff| {err_rad:.4f}, "
             f"still beyond the printed digits); {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # K2: leg lengths.
@@ -327,14 +315,12 @@ def ik_stage(
     cmp = compare_printed(lengths, pv)
     err = cmp.max_abs_error
     verdicts.append(
-        Verdict(
+        _decide(
             "K2",
             {"l_mm": lengths},
-            _verdict_of(cmp),
+            cmp,
             f"Eq. 46 with R of Eq. 17 in degrees and the {g.name} joints; max |diff| {err:.2e} mm against "
             f"the printed lengths (so the lengths were computed with degrees, unlike the printed R); {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # K3: q_r.
@@ -342,15 +328,13 @@ def ik_stage(
     err = cmp.max_abs_error
     e_p = record["checks"]["printed_x_euler_deg"]
     verdicts.append(
-        Verdict(
+        _decide(
             "K3",
             {"q_r": tp["q_r"]},
-            _verdict_of(cmp),
+            cmp,
             f"q_r of R (Eq. 17, degrees) by inverting Eq. 20 differs by up to {err:.4f}; the printed q_r "
             f"has norm {math.sqrt(printed_unit[0] + 1):.5f} and encodes Euler angles "
             f"({e_p[0]:.2f}, {e_p[1]:.2f}, {e_p[2]:.2f}) deg, not {tuple(tp['euler_deg'])}; {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # K4: q_d.
@@ -358,15 +342,13 @@ def ik_stage(
     err = cmp.max_abs_error
     err48 = max_abs_error(tp["q_d_eq48"], pv_qd)
     verdicts.append(
-        Verdict(
+        _decide(
             "K4",
             {"q_d": tp["q_d"], "q_d_eq48": tp["q_d_eq48"]},
-            _verdict_of(cmp),
+            cmp,
             f"q_d = P q_r / 2 (Eq. 21) differs from the printed q_d by up to {err:.3f} (Eq. 48's sign: "
             f"{err48:.3f}); the printed (q_r, q_d) decode to P = ({P_printed[0]:.2f}, {P_printed[1]:.2f}, "
             f"{P_printed[2]:.2f}) mm with q_r.q_d = {printed_unit[1]:.3f} (unit constraint of Eq. 24); {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # K5: C.
@@ -374,14 +356,12 @@ def ik_stage(
     cmp = compare_printed(C, pv)
     err = cmp.max_abs_error
     verdicts.append(
-        Verdict(
+        _decide(
             "K5",
             {"C": C},
-            _verdict_of(cmp),
+            cmp,
             f"C_i = |a_i|^2 + |b_i|^2 - l_i^2 (Eq. 27) with the IK lengths, C_7 = -1, C_8 = 0 (Eq. 31); "
             f"max |diff| {err:.3f}; {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
         )
     )
     # K9: initial guess in dual-quaternion form.
@@ -390,14 +370,14 @@ def ik_stage(
     err_d = max_abs_error(ig["q_d"], pv["q_d0"])
     cmp = compare_printed(np.concatenate([ig["q_r"], ig["q_d"]]), pv["q_r0"] + pv["q_d0"])
     verdicts.append(
-        Verdict(
+        _decide(
             "K9",
             {"q_r0": ig["q_r"], "q_d0": ig["q_d"]},
-            _verdict_of(cmp),
+            cmp,
             f"P0 = {tuple(ig['P'])} mm, Euler {tuple(ig['euler_deg'])} deg by Eqs. 17, 20, 21 give q_r0, q_d0 differing from "
-            f"the printed ones by up to {err_r:.4f} and {err_d:.3f}; {art}.",
-            cmp.worst_error,
-            cmp.worst_tolerance,
+            f"the printed ones by up to {err_r:.4f} and {err_d:.3f}; the printed q_d0 has 2|q_d0| = "
+            f"{2 * np.linalg.norm(pv['q_d0']):.2f} mm where |P0| = {np.linalg.norm(ig['P']):.2f} mm, so it encodes "
+            f"another position; {art}.",
         )
     )
     return record, verdicts
