@@ -6,6 +6,7 @@ first, scalar last); Euler angles by Eq. 17; millimetres and newtons.
 
 from .geometry import Geometry, load_geometry
 from .kinematics import leg_lengths
+from .solvers import FKResult, TerminationCondition, forward_kinematics
 
-__all__ = ["Geometry", "load_geometry", "leg_lengths"]
+__all__ = ["Geometry", "load_geometry", "leg_lengths", "forward_kinematics", "FKResult", "TerminationCondition"]
 __version__ = "0.1.0"

@@ -1,0 +1,64 @@
+# Stage: forward-kinematics convergence of Sec. 4.3-4.4 (Eqs. 32-40) and Figs. 9-11.
+
+FK_METHODS = ["broyden_paper", "broyden", "newton_dq", "newton_euler", "scipy_hybr", "scipy_lm"]
+
+
+rule fk_convergence:
+    input:
+        registry=config["claims"]["registry"],
+    output:
+        traces=expand("results/fk/trace_{method}.csv", method=FK_METHODS),
+        convergence="results/fk/convergence.csv",
+        operations="results/fk/operation_counts.csv",
+        eq40_checks="results/fk/eq40_checks.csv",
+        verdicts="results/fk/verdicts.json",
+    log:
+        "logs/fk/fk_convergence.log",
+    params:
+        geometry=config["geometry"],
+        test_pose=pose_param("test_pose"),
+        initial_guess=pose_param("initial_guess"),
+        tolerance=config["fk"]["tolerance"],
+        max_iter=config["fk"]["max_iter"],
+        methods=FK_METHODS,
+    conda:
+        CONDA_ENV
+    script:
+        "../scripts/fk_convergence.py"
+
+
+rule fig09_11:
+    input:
+        notebook="notebooks/fig09_11_convergence.ipynb",
+        trace_broyden_paper="results/fk/trace_broyden_paper.csv",
+        trace_broyden="results/fk/trace_broyden.csv",
+        trace_newton_dq="results/fk/trace_newton_dq.csv",
+        trace_newton_euler="results/fk/trace_newton_euler.csv",
+        trace_scipy_hybr="results/fk/trace_scipy_hybr.csv",
+        trace_scipy_lm="results/fk/trace_scipy_lm.csv",
+        convergence="results/fk/convergence.csv",
+    output:
+        notebook="results/notebooks/fig09_11_convergence.ipynb",
+        fig09_png="results/figures/fig09.png",
+        fig09_svg="results/figures/fig09.svg",
+        fig10_png="results/figures/fig10.png",
+        fig10_svg="results/figures/fig10.svg",
+        fig11_png="results/figures/fig11.png",
+        fig11_svg="results/figures/fig11.svg",
+    log:
+        "logs/figures/fig09_11.log",
+    params:
+        parameters=notebook_parameters(test_pose=pose_param("test_pose")),
+    conda:
+        CONDA_ENV
+    script:
+        "../scripts/run_notebook.py"
+
+
+FINAL_TARGETS.extend(
+    expand("results/fk/trace_{method}.csv", method=FK_METHODS)
+    + ["results/fk/convergence.csv", "results/fk/operation_counts.csv", "results/fk/eq40_checks.csv"]
+    + [f"results/figures/fig{n}.{ext}" for n in ("09", "10", "11") for ext in ("png", "svg")]
+)
+VERDICT_FILES.append("results/fk/verdicts.json")
+NOTEBOOKS.append("results/notebooks/fig09_11_convergence.ipynb")
