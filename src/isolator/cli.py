@@ -1,0 +1,218 @@
+"""Command-line interface: ``isolator ik``, ``isolator fk``, ``isolator check``.
+
+Poses are given as a position ``P`` in mm and Euler angles ``(alpha, beta, gamma)`` of Eq. 17 in
+degrees; dual quaternions are printed as ``x = (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)``
+(vector parts first, ``q_d = P q_r / 2``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .claims import to_jsonable
+from .config import ConfigError, validate_config
+from .geometry import Geometry, load_geometry
+from .kinematics import leg_lengths
+from .quaternion import dual_quaternion_from_pose, euler_from_rotation, rotation_from_euler
+from .stiffness import cartesian_stiffness, line_jacobian, outrigger_stiffness
+
+__all__ = ["main", "conditioning", "build_parser"]
+
+EXAMPLES = """examples:
+  isolator ik --pose 5 15 100 8 -5 10
+  isolator fk --lengths 171.418 167.8412 161.807 157.3133 158.8102 166.9887
+  isolator fk --lengths 171.418 167.8412 161.807 157.3133 158.8102 166.9887 --method broyden --json
+  isolator check --geometry config/config.yaml
+"""
+
+
+class CLIError(Exception):
+    """A user error: printed as one line, exit status 2."""
+
+
+def conditioning(geometry: Geometry, P: Any, R: Any) -> dict[str, float]:
+    """Distance-to-singularity measures of the normalised 6x6 line Jacobian at a pose.
+
+    Returns the inverse condition number (0 at a singularity, 1 at best) and the smallest singular
+    value. The Jacobian mixes mm and dimensionless rows; the moment rows are divided by the
+    platform radius (the largest |a_i|) so both blocks are of order one.
+    """
+    J = line_jacobian(geometry, P, R, normalised=True)
+    scale = float(np.max(np.linalg.norm(geometry.a, axis=1)))
+    Jn = J.copy()
+    Jn[:, 3:] /= scale
+    sv = np.linalg.svd(Jn, compute_uv=False)
+    return {"inverse_condition_number": float(sv[-1] / sv[0]), "smallest_singular_value": float(sv[-1])}
+
+
+def _geometry_from(args: argparse.Namespace) -> Geometry:
+    if getattr(args, "geometry", None) is None:
+        return load_geometry("paper_table")
+    name = args.geometry
+    if name in ("paper_table", "paper_formula"):
+        return load_geometry(name)
+    try:
+        with open(name, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh) or {}
+    except OSError as exc:
+        raise CLIError(f"--geometry: cannot read {name!r} ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise CLIError(f"--geometry: {name!r} is not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise CLIError(f"--geometry: {name!r} must hold a mapping")
+    cfg = {"geometry": data["geometry"]} if "geometry" in data else {"geometry": data}
+    try:
+        validate_config(cfg)
+        return load_geometry(cfg["geometry"])
+    except (ConfigError, ValueError) as exc:
+        raise CLIError(f"--geometry {name}: {exc}") from None
+
+
+def _finite(values: Sequence[float], name: str) -> np.ndarray:
+    arr = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise CLIError(f"{name}: values must be finite numbers")
+    return arr
+
+
+def _cmd_ik(args: argparse.Namespace) -> dict[str, Any]:
+    pose = _finite(args.pose, "--pose")
+    g = _geometry_from(args)
+    P, ang = pose[:3], pose[3:]
+    if np.any(np.abs(ang) > 180):
+        raise CLIError("--pose: Euler angles are in degrees and must lie in [-180, 180]")
+    R = rotation_from_euler(ang, degrees=True)
+    return {
+        "geometry": g.name,
+        "P_mm": P,
+        "euler_deg": ang,
+        "lengths_mm": leg_lengths(g, P, R),
+        "x": dual_quaternion_from_pose(P, R),
+        **conditioning(g, P, R),
+    }
+
+
+def _cmd_fk(args: argparse.Namespace) -> dict[str, Any]:
+    from . import forward_kinematics
+
+    lengths = _finite(args.lengths, "--lengths")
+    if np.any(lengths <= 0):
+        raise CLIError("--lengths: leg lengths must be positive (mm)")
+    g = _geometry_from(args)
+    x0 = None
+    if args.guess is not None:
+        guess = _finite(args.guess, "--guess")
+        x0 = dual_quaternion_from_pose(guess[:3], rotation_from_euler(guess[3:], degrees=True))
+    try:
+        res = forward_kinematics(g, lengths, x0=x0, method=args.method, tol=args.tol, max_iter=args.max_iter)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
+    out: dict[str, Any] = {
+        "geometry": g.name,
+        "method": res.method,
+        "converged": bool(res.converged),
+        "iterations": int(res.iterations),
+        "message": res.message,
+        "x": res.x,
+    }
+    if res.converged:
+        out["P_mm"] = res.P
+        out["euler_deg"] = euler_from_rotation(res.R, degrees=True)
+        out.update(conditioning(g, res.P, res.R))
+    return out
+
+
+def _cmd_check(args: argparse.Namespace) -> dict[str, Any]:
+    g = _geometry_from(args)
+    P, R = g.nominal_position, np.eye(3)
+    k_d = outrigger_stiffness(args.k_s, args.k_m)
+    K = cartesian_stiffness(g, k_d, P, R)
+    cond = conditioning(g, P, R)
+    return {
+        "geometry": g.name,
+        "nominal_P_mm": P,
+        "nominal_lengths_mm": g.nominal_leg_lengths(),
+        "k_d_N_per_mm": k_d,
+        "K_diagonal": dict(zip(("x", "y", "z", "rx", "ry", "rz"), np.diag(K).tolist(), strict=True)),
+        "K_ratio_x_z": float(K[0, 0] / K[2, 2]),
+        "nominal_pose_singular": bool(cond["inverse_condition_number"] < 1e-6),
+        **cond,
+    }
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``isolator`` command."""
+    p = argparse.ArgumentParser(
+        prog="isolator",
+        description="Kinematics of the 6-DOF isolator of Zheng et al. (2023): IK, FK and geometry checks. "
+        "Positions in mm, Euler angles (Eq. 17) in degrees.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument(
+            "--geometry",
+            metavar="FILE|NAME",
+            help="paper_table (default), paper_formula, or a YAML file with a geometry: section",
+        )
+        sp.add_argument("--json", action="store_true", help="print JSON instead of text")
+
+    ik = sub.add_parser("ik", help="leg lengths of a pose", epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ik.add_argument("--pose", nargs=6, type=float, required=True, metavar=("PX", "PY", "PZ", "ALPHA", "BETA", "GAMMA"))
+    common(ik)
+    fk = sub.add_parser("fk", help="pose from six leg lengths", epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    fk.add_argument("--lengths", nargs=6, type=float, required=True, metavar="L")
+    fk.add_argument("--method", default="newton_dq", help="newton_dq (default), newton_euler, broyden, broyden_paper, scipy_hybr, scipy_lm")
+    fk.add_argument("--guess", nargs=6, type=float, metavar=("PX", "PY", "PZ", "ALPHA", "BETA", "GAMMA"),
+                    help="initial pose; default the paper's initial guess of Sec. 4.3")
+    fk.add_argument("--tol", type=float, default=1e-4, help="tolerance on max |f_i| (default 1e-4)")
+    fk.add_argument("--max-iter", type=int, default=100, help="iteration limit (default 100)")
+    common(fk)
+    ck = sub.add_parser("check", help="validate a geometry and report conditioning and stiffness at the nominal pose",
+                        epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ck.add_argument("--k-s", type=float, default=337.0, help="spring stiffness, N/mm (default 337)")
+    ck.add_argument("--k-m", type=float, default=84.0, help="metal-rubber stiffness, N/mm (default 84)")
+    common(ck)
+    return p
+
+
+def _text(out: dict[str, Any]) -> str:
+    lines = []
+    for k, v in to_jsonable(out).items():
+        if isinstance(v, list):
+            v = "  ".join(f"{e:.6g}" if isinstance(e, float) else str(e) for e in v)
+        elif isinstance(v, dict):
+            v = "  ".join(f"{kk}={vv:.6g}" for kk, vv in v.items())
+        elif isinstance(v, float):
+            v = f"{v:.6g}"
+        lines.append(f"{k:26s} {v}")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``isolator`` console script. Returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handlers = {"ik": _cmd_ik, "fk": _cmd_fk, "check": _cmd_check}
+    try:
+        out = handlers[args.command](args)
+    except CLIError as exc:
+        print(f"isolator {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(to_jsonable(out), indent=2) if args.json else _text(out))
+    if args.command == "fk" and not out["converged"]:
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
