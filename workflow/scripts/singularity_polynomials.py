@@ -1,0 +1,23 @@
+"""Snakemake entry point: exact locus polynomials of one geometry (Sec. 5, Eqs. 47-50)."""
+
+import json
+from pathlib import Path
+
+from isolator.claims import atomic_write_text
+from isolator.pipeline import job_logger, write_csv, write_json
+from isolator.singularity import polynomial_stage
+
+sm = snakemake  # noqa: F821  (injected by Snakemake)
+log = job_logger(sm.log[0], "singularity_polynomials")
+cfg = dict(sm.params.singularity, geometries=[sm.wildcards.geometry])
+out = polynomial_stage(cfg, sm.params.geometry)
+write_csv(sm.output.csv, out["rows"])
+write_csv(sm.output.origin, out["origin"])
+write_json(sm.output.json, {"polynomials": out["json"], "certificates": out["certificates"]})
+for path in sm.output.texts:
+    key = Path(path).stem.removeprefix("poly_")
+    atomic_write_text(path, out["text"][key])
+for r in out["rows"].itertuples():
+    log.info("%s/%s: degree %s, %s terms, zero=%s, relation=%s (%s, %.2f s)", r.case, r.geometry, r.degree, r.terms,
+             r.identically_zero, r.det_relation_verified, r.route, r.seconds)
+log.info("certificates %s", json.dumps(out["certificates"]))
