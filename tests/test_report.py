@@ -1,17 +1,22 @@
 """The notebook-to-report path: the fig06 papermill template and the self-contained HTML report.
 
 The fig06 notebook is executed once (kernel ``isolator``, registered by the Makefile) on small fake
-stiffness CSVs in a temporary directory; the report is built from a fake ledger (registry of the
-project, verdicts invented here) and that executed notebook.
+stiffness CSVs in a temporary directory laid out like the project (results/figures, results/notebooks);
+the report is built there from a fake ledger (registry of the project, verdicts invented here), that
+executed notebook, workflow/report/figures.yaml and methods.md, and a fake benchmark file. The last
+test builds the report from a real quick run (config/quick.yaml) of the workflow in a scratch copy.
 """
 
 from __future__ import annotations
 
 import ast
 import base64
+import contextlib
 import csv
+import hashlib
 import html.parser
 import json
+import re
 from collections import Counter
 from pathlib import Path
 
@@ -20,7 +25,7 @@ import numpy as np
 import pytest
 
 from isolator.claims import Verdict, build_ledger, load_registry, write_ledger, write_verdicts
-from isolator.report import external_resources, read_ledger, write_report
+from isolator.report import external_resources, load_sections, read_benchmarks, read_ledger, write_report
 from isolator.stiffness import balanced_angle_deg, stiffness_ratios
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -28,6 +33,8 @@ TEMPLATE_NB = ROOT / "notebooks" / "fig06_stiffness.ipynb"
 REPORT_TEMPLATE = ROOT / "workflow" / "report" / "template.html.j2"
 REGISTRY = ROOT / "config" / "claims.yaml"
 CONFIG = ROOT / "config" / "config.yaml"
+SECTIONS = ROOT / "workflow" / "report" / "figures.yaml"
+METHODS = ROOT / "workflow" / "report" / "methods.md"
 KERNEL = "isolator"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 FIG06_PARAMETERS = ("ratio_curve", "sizing", "out_png", "out_svg")
@@ -93,14 +100,15 @@ def fig06(tmp_path_factory):
             f"--sys-prefix --name {KERNEL}` (make does this)"
         ) from exc
     d = tmp_path_factory.mktemp("fig06")
-    curve, sizing = _write_fake_stiffness(d)
+    (d / "results" / "stiffness").mkdir(parents=True)
+    curve, sizing = _write_fake_stiffness(d / "results" / "stiffness")
     paths = {
         "ratio_curve": str(curve),
         "sizing": str(sizing),
-        "out_png": str(d / "figures" / "fig06.png"),
-        "out_svg": str(d / "figures" / "fig06.svg"),
+        "out_png": str(d / "results" / "figures" / "fig06.png"),
+        "out_svg": str(d / "results" / "figures" / "fig06.svg"),
     }
-    executed = d / "notebooks" / "fig06_stiffness.ipynb"
+    executed = d / "results" / "notebooks" / "fig06_stiffness.ipynb"
     executed.parent.mkdir()
     papermill.execute_notebook(
         str(TEMPLATE_NB),
@@ -110,7 +118,7 @@ def fig06(tmp_path_factory):
         cwd=str(ROOT),
         progress_bar=False,
     )
-    return {"executed": executed, **paths}
+    return {"dir": d, "executed": executed, **paths}
 
 
 def _fake_ledger(d: Path) -> Path:
@@ -175,25 +183,42 @@ class _Collector(html.parser.HTMLParser):
             self.count_verdict = None
 
 
+BENCH_HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+
+
 @pytest.fixture(scope="module")
-def report(fig06, tmp_path_factory):
-    d = tmp_path_factory.mktemp("report")
+def report(fig06):
+    """The report over the fake run in fig06["dir"] (built with that directory as working directory, as
+    Snakemake does, so the relative paths of figures.yaml resolve there)."""
+    import yaml
+
+    d = fig06["dir"]
     ledger = _fake_ledger(d)
-    out = d / "report" / "index.html"
-    counts = write_report(
-        out,
-        REPORT_TEMPLATE,
-        ledger,
-        REGISTRY,
-        [fig06["executed"]],
-        [CONFIG],
-        root=ROOT,
-        claims_copy=d / "report" / "claims.csv",
-    )
+    bench = d / "logs" / "benchmarks" / "stiffness" / "stiffness.tsv"
+    bench.parent.mkdir(parents=True)
+    bench.write_text(BENCH_HEADER + "12.34\t0:00:12\t178.5\t439.0\t107.1\t119.1\t0.00\t0.03\t23.79\t1.55\n")
+    config = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))
+    out = d / "results" / "report" / "index.html"
+    with contextlib.chdir(d):
+        counts = write_report(
+            out,
+            REPORT_TEMPLATE,
+            ledger,
+            REGISTRY,
+            ["results/notebooks/fig06_stiffness.ipynb"],
+            [CONFIG],
+            root=ROOT,
+            claims_copy=d / "results" / "report" / "claims.csv",
+            sections_path=SECTIONS,
+            methods_path=METHODS,
+            run_config=config,
+            benchmark_files=[bench],
+            available=["results/figures/fig06.png", "results/stiffness/sizing.csv"],
+        )
     text = out.read_text(encoding="utf-8")
     parsed = _Collector()
     parsed.feed(text)
-    return {"dir": d, "ledger": ledger, "html": text, "parsed": parsed, "counts": counts, "path": out}
+    return {"dir": d, "ledger": ledger, "html": text, "parsed": parsed, "counts": counts, "path": out, "config": config}
 
 
 # -------------------------------------------------------------------------------------------------
@@ -254,13 +279,91 @@ def test_summary_counts_equal_ledger(report):
     assert shown["not_reproduced"] == 2 and shown["inconclusive"] == 1 and shown["reproduced"] == 1
 
 
-def test_findings_list_not_reproduced_with_evidence(report):
-    summary = report["html"].split('id="ledger"')[0]
-    for r in read_ledger(report["ledger"]):
-        escaped = r["evidence"].replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-        if r["verdict"] in ("not_reproduced", "inconclusive"):
-            assert f'href="#claim-{r["id"]}"' in summary and escaped in summary
+def _esc(s: str) -> str:
+    return s.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def test_summary_findings_are_the_ranked_claims_with_computed_verdicts(report):
+    summary = report["html"].split('id="summary"')[1].split('id="ledger"')[0]
+    meta = load_sections(SECTIONS)
+    rows = {r["id"]: r for r in read_ledger(report["ledger"])}
+    items = summary.split('<li class="finding">')[1:]
+    assert len(items) == len(meta["findings"]) == 3
+    for item, finding in zip(items, meta["findings"], strict=True):
+        for cid in finding["claims"]:
+            r = rows[cid]
+            assert f'href="#claim-{cid}"' in item
+            assert f"badge verdict-{r['verdict']}" in item.split(f'href="#claim-{cid}"')[1][:80]
+            if r["evidence"]:
+                assert _esc(r["evidence"]) in item
+    # every claim id is reachable from the summary, grouped under its verdict
+    for cid in rows:
+        assert f'href="#claim-{cid}"' in summary
     assert "&lt;fake&gt;" in report["html"] and "<fake>" not in report["html"]
+
+
+def test_every_internal_link_resolves(report):
+    ids = {a["id"] for _, a in report["parsed"].tags if "id" in a}
+    hrefs = [a["href"] for t, a in report["parsed"].tags if t == "a" and a.get("href", "").startswith("#")]
+    assert hrefs and not [h for h in hrefs if h[1:] not in ids]
+    # each ledger row links to the section that holds its evidence
+    for cid in (c["id"] for c in load_registry(REGISTRY)["claims"]):
+        row = report["html"].split(f'id="claim-{cid}"')[1].split("</tr>")[0]
+        assert re.search(r'class="evidence-link" href="#(sec|fig)-', row), cid
+
+
+def test_figure_sections_show_paper_caption_claims_image_and_differences(report, fig06):
+    text = report["html"]
+    meta = load_sections(SECTIONS, load_registry(REGISTRY))
+    figures = [f for s in meta["sections"] for f in s.get("figures") or []]
+    assert {f["id"] for f in figures} >= {"fig06", "fig09", "fig10", "fig11", "fig12", "fig13"}
+    for f in figures:
+        block = text.split(f'id="fig-{f["id"]}"')[1].split("</article>")[0]
+        if f["caption"]:
+            assert f"&ldquo;{_esc(f['caption'])}&rdquo;" in block or f"“{f['caption']}”" in block
+        for cid in f["claims"]:
+            assert f'href="#claim-{cid}"' in block
+        assert "What differs and why" in block
+        if f["id"] == "fig06":  # built in this fake run: embedded byte for byte
+            src = re.search(r'<img class="figure-image"[^>]*src="data:image/png;base64,([^"]+)"', block).group(1)
+            assert base64.b64decode(src) == Path(fig06["out_png"]).read_bytes()
+            assert "Numbers behind it" in block and "theta_balanced_deg" in block
+        else:  # not built here: a placeholder, never a stale file
+            assert 'class="missing"' in block and "<img" not in block
+    # fig06's supporting claim S1 is not_reproduced in the fake ledger: its evidence is under "what differs"
+    s1 = text.split('id="fig-fig06"')[1].split("</article>")[0].split("What differs and why")[1]
+    assert _esc("r_k2 = 1 gives 33.69 deg <fake>") in s1
+
+
+def test_sections_cover_every_claim_once_and_bad_metadata_is_refused(tmp_path):
+    import yaml
+
+    registry = load_registry(REGISTRY)
+    meta = load_sections(SECTIONS, registry)
+    owned = [c for s in meta["sections"] for c in s["claims"]]
+    assert sorted(owned) == sorted(c["id"] for c in registry["claims"])
+    twice = yaml.safe_load(SECTIONS.read_text(encoding="utf-8"))
+    twice["sections"][1]["claims"].append(twice["sections"][0]["claims"][0])
+    bad = tmp_path / "twice.yaml"
+    bad.write_text(yaml.safe_dump(twice), encoding="utf-8")
+    with pytest.raises(ValueError, match="is in sections"):
+        load_sections(bad, registry)
+    missing = yaml.safe_load(SECTIONS.read_text(encoding="utf-8"))
+    missing["sections"][0]["claims"].pop()
+    missing["sections"][0]["figures"][0]["claims"] = ["S1"]
+    bad.write_text(yaml.safe_dump(missing), encoding="utf-8")
+    with pytest.raises(ValueError, match="in no section"):
+        load_sections(bad, registry)
+
+
+def test_methods_rendered_from_config(report):
+    text = report["html"].split('id="methods"')[1].split('id="provenance"')[0]
+    assert "Conventions" in text and "Solvers" in text and "Model derivation" in text
+    cfg = report["config"]
+    assert f"max_i |f_i(x_k)| &lt;= {cfg['fk']['tolerance']}" in text
+    assert "q_d = P q_r / 2" in text
+    assert "Configuration of this run" in text and "theta_sweep_deg" in text
+    assert "{{" not in text and "{%" not in text
 
 
 def test_no_remote_resources(report):
@@ -277,12 +380,13 @@ def test_no_remote_resources(report):
     assert external_resources(text) == []
 
 
-def test_images_embedded_as_data_uris(report, fig06):
+def test_images_embedded_as_data_uris_once(report, fig06):
     imgs = [a["src"] for t, a in report["parsed"].tags if t == "img"]
     assert imgs and all(s.startswith("data:image/") for s in imgs)
     png = Path(fig06["out_png"]).read_bytes()
     embedded = [base64.b64decode(s.split(",", 1)[1]) for s in imgs if s.startswith("data:image/png;base64,")]
-    assert png in embedded
+    assert embedded.count(png) == 1  # the notebook's copy of the figure is replaced by a pointer
+    assert "(figure shown above: Fig. 6)" in report["html"]
 
 
 def test_hidden_code_and_parameters_not_shown(report):
@@ -295,16 +399,23 @@ def test_hidden_code_and_parameters_not_shown(report):
 
 def test_provenance_block(report):
     text = report["html"].split('id="provenance"')[1]
-    import hashlib
-
     assert hashlib.sha256(CONFIG.read_bytes()).hexdigest() in text
+    assert hashlib.sha256(SECTIONS.read_bytes()).hexdigest() in text
     for name in ("numpy", "scipy", "sympy", "numba", "snakemake"):
         assert f"<dt>{name}</dt>" in text
     assert "git commit" in text and "run date" in text
+    assert "<dt>CPU</dt>" in text and "logical CPUs" in text
+    if (ROOT / ".git").exists():  # a clone: the commit and its dirty flag; else the reason it has none
+        assert re.search(r"<dt>git commit</dt><dd>[0-9a-f]{40} \((dirty|clean)", text)
+    else:
+        assert "<dt>git commit</dt><dd>unavailable" in text
+    # wall time per stage from the benchmark file
+    assert "Wall time per stage" in text and "12.34" in text and "stiffness" in text
+    assert "packages of the environment" in text and "numpy==" in text
 
 
 def test_claims_copy_is_identical(report):
-    assert (report["dir"] / "report" / "claims.csv").read_bytes() == report["ledger"].read_bytes()
+    assert (report["dir"] / "results" / "report" / "claims.csv").read_bytes() == report["ledger"].read_bytes()
 
 
 def test_remote_resource_in_notebook_output_is_refused(tmp_path):
@@ -348,3 +459,51 @@ def test_unknown_verdict_is_refused(tmp_path):
     with pytest.raises(ValueError, match="verdict"):
         read_ledger(ledger)
     assert json.loads(json.dumps({"ok": True}))  # ledger helpers left the file readable as text
+
+
+def test_read_benchmarks_means_repeats_and_refuses_other_files(tmp_path):
+    f = tmp_path / "logs" / "benchmarks" / "fk" / "fk_convergence.tsv"
+    f.parent.mkdir(parents=True)
+    f.write_text(
+        BENCH_HEADER + "2.0\t0:00:02\t100\t1\t1\t1\t0\t0\t50\t1.0\n" + "4.0\t0:00:04\tNA\t1\t1\t1\t0\t0\t50\t3.0\n"
+    )
+    (b,) = read_benchmarks([f])
+    assert (b["stage"], b["name"]) == ("fk", "fk_convergence")
+    np.testing.assert_allclose([b["seconds"], b["cpu_seconds"]], [3.0, 2.0], rtol=0, atol=1e-12)
+    assert b["max_rss_mb"] is None  # NA in one repeat: no made-up mean
+    other = tmp_path / "x.tsv"
+    other.write_text("a\tb\n1\t2\n")
+    with pytest.raises(ValueError, match="column 's'"):
+        read_benchmarks([other])
+
+
+@pytest.mark.slow
+def test_report_from_quick_run(quick_run):
+    """The real pipeline on config/quick.yaml in a scratch directory: every claim id once, counts equal to
+    the ledger's, every built figure embedded, no remote resource, a copy of the ledger beside it."""
+    text = (quick_run / "results" / "report" / "index.html").read_text(encoding="utf-8")
+    parsed = _Collector()
+    parsed.feed(text)
+    ids = [c["id"] for c in load_registry(quick_run / "config" / "claims.yaml")["claims"]]
+    assert sorted(parsed.row_ids) == sorted(f"claim-{i}" for i in ids)
+    for i in ids:
+        assert text.count(f'id="claim-{i}"') == 1
+    rows = read_ledger(quick_run / "results" / "claims" / "claims.csv")
+    expected = Counter(r["verdict"] for r in rows)
+    assert parsed.counts == {v: expected.get(v, 0) for v in parsed.counts}
+    assert (quick_run / "results" / "report" / "claims.csv").read_bytes() == (
+        quick_run / "results" / "claims" / "claims.csv"
+    ).read_bytes()
+    assert external_resources(text) == []
+    assert not re.search(
+        r"""(src|href|srcset|data|poster)\s*=\s*["']?\s*(https?:)?//""", re.sub(r"<a\b[^>]*>", "", text), re.IGNORECASE
+    )
+    for f in (f for s in load_sections(SECTIONS)["sections"] for f in s.get("figures") or []):
+        png = quick_run / f["image"]
+        if png.exists():
+            b64 = base64.b64encode(png.read_bytes()).decode("ascii")
+            assert text.count(b64) == 1, f["id"]
+    # wall time per stage, from the benchmark files of this run
+    prov = text.split('id="provenance"')[1]
+    for b in ("stiffness", "fk_convergence", "fig06", "claims"):
+        assert f"<td>{b}</td>" in prov

@@ -1,0 +1,178 @@
+# What the report shows, section by section (read by isolator.report; workflow/rules/report.smk takes the
+# files listed here as inputs when a stage of this workflow builds them).
+#
+# This file holds presentation metadata only: the paper's own captions (quoted from the paper text), which
+# claims each stage and figure supports, which tables hold the numbers behind a figure, and how our plot
+# differs from the paper's in presentation. No result lives here: verdicts, values and evidence come from
+# the claims ledger (results/claims/claims.csv) when the report is built.
+#
+# findings:  the summary's "three most important findings", ranked by importance. Each names a topic (the
+#            paper's statement, in plain words) and the claim ids that decide it; the report shows the
+#            computed verdict and evidence sentence of each of those claims.
+# sections:  one per stage, in reading order. Every claim id of config/claims.yaml belongs to exactly one
+#            section (the ledger's evidence link points there; tests/test_report.py checks the cover).
+#   figures: id (the make target / file stem), paper figure number (null for ours), the paper's caption,
+#            the claims it supports, its image, the tables behind it, presentation notes.
+#   tables:  path, caption, optional `where` (column -> allowed values) and `columns` (subset to show).
+
+findings:
+  - topic: >-
+      Speed: the paper's headline claim is that the enhanced Broyden iteration of Eq. 40 is faster than the
+      rotation-matrix method and Newton-Raphson (by 680 % and 290 %) and converges in 19 steps.
+    claims: [F4, F1]
+  - topic: >-
+      Singularity: the paper states that the orientation-singular locus never passes through the orientation
+      origin, so a non-singular orientation space exists near it, and that the leg Jacobian is never singular.
+    claims: [Y4, J1]
+  - topic: >-
+      Model and numbers: the paper rewrites the forward kinematics as quadratic forms x^T Q_i x / 2 + C_i and
+      prints the rotation matrix of its test pose.
+    claims: [M1, K1]
+
+sections:
+  - id: stiffness
+    title: Stiffness sizing and dimensions
+    paper: Sec. 2.2 and Sec. 4.1, Eqs. 41-45, Fig. 6
+    claims: [S1, S2, S3, S4, S5, G1]
+    notebook: results/notebooks/fig06_stiffness.ipynb
+    figures:
+      - id: fig06
+        number: 6
+        caption: The theoretical stiffness ratio curve for a three-dimensional vibration isolator.
+        claims: [S1]
+        image: results/figures/fig06.png
+        tables:
+          - path: results/stiffness/sizing.csv
+            caption: The angles and ratios of Fig. 6 (rows of results/stiffness/sizing.csv; all rows below)
+            where: {quantity: [theta_deg, theta_balanced_deg, theta_balanced_K_deg, r_k1, r_k2, K_ratio_x_z]}
+        notes:
+          - >-
+            The paper plots the two ratios of Eq. 43 only; we add, dashed, the ratios of the diagonal of the
+            stiffness matrix K = J^T diag(k_d) J at the nominal pose as an independent route, and mark the
+            angle where r_k2 = 1 and the design angle.
+
+  - id: ik
+    title: Inverse kinematics at the test pose
+    paper: Sec. 4.3, Eqs. 17, 20, 24, 27, 46
+    claims: [K1, K2, K3, K4, K5, K9]
+    tables:
+      - path: results/ik/test_pose.json
+        caption: The test pose and the initial guess, computed (results/ik/test_pose.json)
+
+  - id: model
+    title: The quadratic dual-quaternion model
+    paper: Sec. 3.3 and Sec. 4.3, Eqs. 25-32
+    claims: [M1, K6, K7, K8]
+    tables:
+      - path: results/model/q_block_summary.csv
+        caption: >-
+          Printed Q blocks against the derived ones for the printed joint table, per block, reading of x and
+          joint (results/model/q_block_summary.csv, stated and swapped orders only)
+        where: {geometry: [paper_table], reading: [stated_x, swapped_x]}
+        max_rows: 72
+      - path: results/model/structure.txt
+        caption: Block structure of Eqs. 28-30 against the exact Hessians (results/model/structure.txt)
+
+  - id: fk
+    title: Forward kinematics by iteration
+    paper: Sec. 3.4, Sec. 4.3-4.5, Eqs. 32-40, Figs. 9-11
+    claims: [F1, F2, F3, F5]
+    notebook: results/notebooks/fig09_11_convergence.ipynb
+    tables:
+      - path: results/fk/eq40_checks.csv
+        caption: Consistency checks of Eq. 40 as printed (results/fk/eq40_checks.csv)
+      - path: results/fk/operation_counts.csv
+        caption: Operation counts per solver (results/fk/operation_counts.csv)
+    figures:
+      - id: fig09
+        number: 9
+        caption: Iterative process of 6-DOF all-metal vibration isolator.
+        claims: [F1, F5]
+        image: results/figures/fig09.png
+        tables:
+          - path: results/fk/convergence.csv
+            caption: Convergence of the Broyden iterations (results/fk/convergence.csv)
+            where: {method: [broyden_paper, broyden]}
+            columns: [method, converged, iterations, final_residual, position_error_mm, orientation_error_deg, status]
+        notes:
+          - >-
+            Left column: Eq. 40 exactly as printed; middle column: our corrected Broyden variant (not the
+            paper's), shown for contrast. The paper shows one run only.
+      - id: fig10
+        number: 10
+        caption: Iterative process of the traditional Euler angle method.
+        claims: [F2]
+        image: results/figures/fig10.png
+        tables:
+          - path: results/fk/convergence.csv
+            caption: Convergence of Newton-Raphson on the rotation-matrix model (results/fk/convergence.csv)
+            where: {method: [newton_euler]}
+            columns: [method, converged, iterations, final_residual, position_error_mm, orientation_error_deg, status]
+        notes:
+          - >-
+            We plot P (mm) and the Euler angles of Eq. 17 (degrees) against the update index, and the residual
+            on a log scale; the paper's axes are not labelled with units.
+      - id: fig11
+        number: 11
+        caption: Iterative process of the Newton-Raphson method.
+        claims: [F3]
+        image: results/figures/fig11.png
+        tables:
+          - path: results/fk/convergence.csv
+            caption: Convergence of Newton-Raphson on the dual-quaternion model (results/fk/convergence.csv)
+            where: {method: [newton_dq, scipy_hybr, scipy_lm]}
+            columns: [method, converged, iterations, final_residual, position_error_mm, orientation_error_deg, status]
+        notes:
+          - >-
+            Iterations are counted as updates (x_0 is the initial guess); the residual panel adds scipy's
+            MINPACK solvers on the same equations for reference.
+
+  - id: timing
+    title: Timing of the solvers
+    paper: Sec. 4.4, Abstract, Conclusion 2
+    claims: [F4]
+    notebook: results/notebooks/timing_study.ipynb
+    tables:
+      - path: results/timing/summary.csv
+        caption: Convergence and time per solver over random poses, all condition-number bins (results/timing/summary.csv)
+        where: {bin: [all]}
+        columns: [guess, method, n, convergence_rate, converged_to_truth_rate, iterations_median, time_median_ns, time_p90_ns]
+    figures:
+      - id: timing
+        number: null
+        caption: null
+        claims: [F4]
+        image: results/figures/timing.png
+        tables:
+          - path: results/timing/paper_case.csv
+            caption: The paper's test case timed with the same harness (results/timing/paper_case.csv)
+          - path: results/timing/ratios.csv
+            caption: Pairwise time ratios over all sampled poses (results/timing/ratios.csv)
+            where: {bin: [all], subset: [all]}
+        notes:
+          - >-
+            The paper has no timing figure; it prints times (0.004 ms, 0.0312 ms, 0.0156 ms) measured in
+            Mathematica. Ours are wall times of our implementations on the machine listed under Provenance.
+
+  - id: singularity
+    title: Singularity analysis
+    paper: Sec. 5, Eqs. 47-50, Figs. 12-13
+    claims: [J1, Y1, Y2, Y3, Y4, Y5]
+    tables:
+      - path: results/singularity/polynomials.csv
+        caption: Exact locus polynomials per case and geometry, degree and term count (results/singularity/polynomials.csv)
+      - path: results/singularity/origin_values.csv
+        caption: det J_x^q at the orientation origin (results/singularity/origin_values.csv)
+      - path: results/singularity/margins.csv
+        caption: Distances to the singular set (results/singularity/margins.csv)
+    figures:
+      - id: fig12
+        number: 12
+        caption: Position-singularity vibration isolator for different orientations.
+        claims: [Y1, Y3, Y5]
+        image: results/figures/fig12.png
+      - id: fig13
+        number: 13
+        caption: Orientation-singularity vibration isolator for different positions.
+        claims: [Y2, Y4]
+        image: results/figures/fig13.png
