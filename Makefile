@@ -5,15 +5,22 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 CORES ?= all
-SNAKEMAKE := $(PY) -m snakemake --cores $(CORES)
+SNAKEMAKE := $(PY) -m snakemake --workflow-profile workflow/profiles/default --cores $(CORES)
+# hard limit of `make test-cluster`, seconds (bring-up, two workflow runs, checks, teardown)
+CLUSTER_TIMEOUT ?= 600
 
-.PHONY: reproduce test lint lock clean env fig06 fig09 fig10 fig11 fig12 fig13 timing bench help
+.PHONY: reproduce test test-cluster cluster lint fuzz lock clean env fig06 fig09 fig10 fig11 fig12 fig13 timing bench help chromium report snakemake-report
 
 help:
 	@echo "make reproduce   build .venv from environment.lock and run the whole pipeline -> results/report/index.html"
 	@echo "make test        unit tests, workflow tests, lint"
-	@echo "make fig06 ...   rebuild one figure (fig06 fig09 fig10 fig11 fig12 fig13) and what it needs"
+	@echo "make test-cluster  (root, Debian) the quick workflow on a real local Slurm cluster vs a local run"
+	@echo "make cluster     run the whole pipeline on a Slurm cluster (workflow/profiles/slurm; see README)"
+	@echo "make fig06 ...   rebuild one figure (fig06 fig09 fig10 fig11 fig12 fig13 timing) and what it needs"
+	@echo "make report      rebuild results/report/index.html; make snakemake-report: Snakemake's own report"
+	@echo "make fuzz        >= 10 000 hypothesis examples of forward kinematics (make test runs a few)"
 	@echo "make lock        regenerate environment.lock (hashes, Python 3.11.7) from pyproject.toml"
+	@echo "make bench       run every bench/*.py -> results/bench/*.json (timings of this machine)"
 	@echo "make clean       remove results/, logs/ and Snakemake's state (keeps .venv)"
 
 # The environment: created if missing, re-synced whenever the lock or pyproject.toml changes.
@@ -29,16 +36,43 @@ env: $(STAMP)
 reproduce: $(STAMP)
 	$(SNAKEMAKE)
 
-test: $(STAMP)
+# The browser test (tests/test_browser.py) opens the report in headless Chromium: install Debian's package
+# if it is missing (as root, or through sudo).
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+chromium:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	    ($(SUDO) apt-get update && $(SUDO) apt-get install -y --no-install-recommends chromium)
+
+test: $(STAMP) chromium
 	$(PY) -m pytest -q
 	$(MAKE) --no-print-directory lint
+
+# >= 10 000 hypothesis examples of the FK fuzz properties (make test runs a small profile of them).
+fuzz: $(STAMP)
+	HYPOTHESIS_PROFILE=fuzz $(PY) -m pytest -q -p no:cacheprovider tests/test_fuzz.py
+
+# Starts a single-node Slurm on loopback (installs slurm + munge from Debian if needed), runs the quick
+# workflow through the Slurm executor and locally, compares, and tears the cluster down, also on failure.
+test-cluster: $(STAMP)
+	timeout --kill-after=60 $(CLUSTER_TIMEOUT) bash tests/cluster/test_cluster.sh
+
+# On a Slurm login node: SBATCH_ACCOUNT / SBATCH_PARTITION from the environment (README, "Slurm").
+cluster: $(STAMP)
+	$(PY) -m snakemake --workflow-profile workflow/profiles/slurm
 
 lint: $(STAMP)
 	$(PY) -m ruff check src tests workflow/scripts
 	$(PY) -m snakemake --lint
 
-fig06 fig09 fig10 fig11 fig12 fig13: $(STAMP)
+fig06 fig09 fig10 fig11 fig12 fig13 timing: $(STAMP)
 	$(SNAKEMAKE) results/figures/$@.png
+
+report: $(STAMP)
+	$(SNAKEMAKE) results/report/index.html
+
+# Snakemake's own HTML report of the last run (figures and key tables carry report() captions).
+snakemake-report: $(STAMP)
+	$(PY) -m snakemake --report results/report/snakemake-report.html
 
 lock:
 	$(PYTHON) -m venv .tools
@@ -46,6 +80,11 @@ lock:
 	.tools/bin/uv pip compile pyproject.toml --generate-hashes --python-version 3.11.7 \
 	    --output-file environment.lock --no-header --quiet
 	@echo "environment.lock regenerated; run make reproduce or make test to re-sync .venv"
+
+# Benchmarks (not tests): every bench/*.py writes results/bench/<name>.json and prints a table.
+bench: $(STAMP)
+	@mkdir -p results/bench
+	@set -e; for f in bench/*.py; do echo "== $$f"; $(PY) $$f; done
 
 clean:
 	find results -mindepth 1 ! -name README.md -exec rm -rf {} +

@@ -18,3 +18,8 @@ rule all:
         FINAL_TARGETS,
         "results/claims/claims.csv",
         "results/report/index.html",
+
+
+# Plotting, merging, the ledger and the report run on the submitting host under a cluster executor;
+# the computing stages become cluster jobs (see LOCAL_RULES in workflow/rules/common.smk).
+workflow.localrules(*local_rule_names(workflow.rules))

@@ -23,5 +23,60 @@ fk:
   tolerance: 1.0e-4         # "esp" of Sec. 4.3, on max |f_i|
   max_iter: 100
 
+workspace:                  # random poses of the timing study (isolator.workspace)
+  position_box: {x: [-20, 20], y: [-20, 20], z: [90, 110]}   # mm, uniform
+  orientation_bound_deg: 12 # each Euler angle of Eq. 17 uniform in [-bound, bound], degrees
+  leg_range_mm: [147.1, 172.9]   # keep poses whose six leg lengths lie in this range (Sec. 4.1)
+  seed: 20230201            # chunk i uses SeedSequence(seed).spawn(n_chunks)[i]
+
+timing:                     # fk_timing stage (claim F4)
+  n_chunks: 20
+  poses_per_chunk: 5000
+  methods: [newton_dq, broyden, broyden_paper, newton_euler]
+  perturbations:            # initial guesses besides the paper's: the true pose moved by these amounts
+    - {name: perturbed, position_mm: 5, orientation_deg: 5}
+  warmup: 1                 # untimed solves per pose before the timed ones
+  repeats: 3                # timed solves per pose; the median is recorded
+  sub_batches: 10           # solvers interleaved over this many slices of a chunk
+  same_pose: {position_mm: 0.1, orientation_deg: 0.1}   # converged farther than this = another pose
+  condition_bins: 4         # quantile bins of the Jacobian condition number
+  bootstrap: {resamples: 100, level: 0.95, seed: 1}
+  paper_case_repeats: 10000 # timed single solves of the paper's test case
+
 claims:
   registry: config/claims.yaml
+
+singularity:                # Sec. 5, Eqs. 47-50, Figs. 12-13 (keys described in the schema)
+  geometries: [paper_table, paper_formula, control]   # exact polynomials for these joint sets
+  control: {perturbation_mm: 1.0, seed: 20230562}     # generic control design: table joints moved by <= 1 mm
+  formula_direct_cases: [fig12a]                      # formula-geometry cases also expanded by the 8x8 determinant
+  fig12_orientations:       # Fig. 12 a-d: Euler angles (alpha, beta, gamma) of Eq. 17, degrees
+    a: [0, 0, 0]            # untwisted
+    b: [8, -5, 10]          # test-pose orientation (Sec. 4.3)
+    c: [11.5, 17, -11.5]    # initial-guess orientation (Sec. 4.3)
+    d: [30, -25, 40]        # a large orientation
+  fig13_positions:          # Fig. 13 a-d: platform positions, mm
+    a: [0, 0, 100]
+    b: [5, 15, 100]
+    c: [9, 4, 90]
+    d: [20, -10, 110]
+  quaternion_max_denominator: 1000   # exact unit quaternions by rounding stereographic coordinates
+  surface_geometries: [paper_table]   # drawn in Figs. 12-13 (first entry); add control to sample it too
+  position_box_mm: {x: [-150, 150], y: [-150, 150], z: [0, 250]}
+  orientation_box_deg: 90   # rotation-vector half-width of the Fig. 13 boxes, degrees
+  grid_resolution: 96
+  check_points: 200         # grid points checked against direct determinants
+  relation_poses: 200       # random poses of the numeric det-relation check
+  conditioning:
+    samples: 2000
+    exact_samples: 12
+    workspace_mm: 10
+    workspace_deg: 10
+    path_points: 101
+    deltas_mm: [1.0e-6, 1.0e-5, 1.0e-4, 1.0e-3, 1.0e-2, 1.0e-1, 1.0]
+  margins:
+    magnitudes_deg: [0, 0.5, 1, 2, 5, 10, 15, 20, 30, 45]
+    directions: 200
+    position_max_mm: 200
+    rotation_max_deg: 90
+  seed: 5

@@ -3,3 +3,15 @@
 # Keys here override config/config.yaml; each stage adds its size knobs below.
 stiffness:
   theta_sweep_deg: {start: 10, stop: 80, num: 71}
+timing:
+  n_chunks: 2
+  poses_per_chunk: 100
+  paper_case_repeats: 200
+  bootstrap: {resamples: 50, level: 0.95, seed: 1}
+singularity:
+  grid_resolution: 32
+  check_points: 50
+  relation_poses: 50
+  conditioning: {samples: 200, exact_samples: 4, workspace_mm: 10, workspace_deg: 10, path_points: 21,
+                 deltas_mm: [1.0e-6, 1.0e-3, 1.0]}
+  margins: {magnitudes_deg: [0, 5, 10], directions: 60, position_max_mm: 200, rotation_max_deg: 90}

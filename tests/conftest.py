@@ -78,3 +78,14 @@ def run_snakemake(workdir: Path, *args: str, timeout: float = 600) -> subprocess
 @pytest.fixture
 def workflow_copy(tmp_path: Path) -> Path:
     return copy_workflow(tmp_path)
+
+
+@pytest.fixture(scope="session")
+def quick_run(tmp_path_factory) -> Path:
+    """The workflow run once per session on the quick profile (config/quick.yaml) up to the report, in a
+    scratch copy; returns the copy's directory (results/report/index.html, results/claims/claims.csv...)."""
+    d = copy_workflow(tmp_path_factory.mktemp("quick_run"))
+    proc = run_snakemake(d, "results/report/index.html", "--configfile", "config/quick.yaml")
+    if proc.returncode != 0:
+        raise AssertionError(f"quick run failed:\n{proc.stderr[-4000:]}")
+    return d

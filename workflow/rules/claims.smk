@@ -6,10 +6,13 @@ rule claims:
         registry=config["claims"]["registry"],
         verdicts=VERDICT_FILES,
     output:
-        "results/claims/claims.csv",
+        report("results/claims/claims.csv", caption="../report/captions/claims.rst", category="Claims"),
     log:
         "logs/claims/claims.log",
+    benchmark:
+        "logs/benchmarks/claims/claims.tsv"
     conda:
         CONDA_ENV
     script:
         "../scripts/claims.py"
+BENCHMARKS.append("logs/benchmarks/claims/claims.tsv")

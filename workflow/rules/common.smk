@@ -32,12 +32,29 @@ CONDA_ENV = str(Path(workflow.basedir, "workflow", "envs", "isolator.yaml"))
 FINAL_TARGETS = []  # files `rule all` must build
 VERDICT_FILES = []  # results/<stage>/verdicts.json, merged into the claims ledger
 NOTEBOOKS = []  # executed notebooks, assembled into the report
+BENCHMARKS = []  # logs/benchmarks/<stage>/<name>.tsv of each rule (its benchmark directive), wall times in the report
+
+# Local rules: under a cluster executor (workflow/profiles/slurm) these run on the submitting host, not
+# as cluster jobs: the default target, claims ledger, report, merges of shards (a stage appends its
+# merge rule's name here) and, found automatically at the end of the Snakefile by local_rule_names(),
+# every rule writing under LOCAL_OUTPUT_DIRS (the figure and notebook rules, so none needs listing).
+# Any other rule is a computing stage and becomes a cluster job; it declares `threads` and
+# `resources` (mem_mb, runtime in minutes) when it needs more than the profile's defaults.
+LOCAL_RULES = ["all", "claims", "report"]
+LOCAL_OUTPUT_DIRS = ("results/figures/", "results/notebooks/", "results/report/")
 
 
 def pose_param(name):
     """A pose of `config["poses"]` as a plain dict {P: [...], euler_deg: [...]}."""
     pose = config["poses"][name]
     return {"P": list(pose["P"]), "euler_deg": list(pose["euler_deg"])}
+
+
+def local_rule_names(rules):
+    """Names of the local rules, that is LOCAL_RULES and each rule with an output under LOCAL_OUTPUT_DIRS."""
+    names = set(LOCAL_RULES)
+    names.update(r.name for r in rules if any(str(o).startswith(LOCAL_OUTPUT_DIRS) for o in r.output))
+    return sorted(names)
 
 
 def notebook_parameters(**extra):

@@ -19,10 +19,12 @@ rule fig06:
         sizing="results/stiffness/sizing.csv",
     output:
         notebook="results/notebooks/fig06_stiffness.ipynb",
-        out_png="results/figures/fig06.png",
+        out_png=report("results/figures/fig06.png", caption="../report/captions/fig06.rst", category="Figures", subcategory="Fig. 6"),
         out_svg="results/figures/fig06.svg",
     log:
         "logs/figures/fig06.log",
+    benchmark:
+        "logs/benchmarks/figures/fig06.tsv"
     params:
         parameters=notebook_parameters(),
     conda:
@@ -33,3 +35,4 @@ rule fig06:
 
 NOTEBOOKS.append("results/notebooks/fig06_stiffness.ipynb")
 FINAL_TARGETS.extend(["results/figures/fig06.png", "results/figures/fig06.svg"])
+BENCHMARKS.append("logs/benchmarks/figures/fig06.tsv")

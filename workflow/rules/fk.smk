@@ -8,12 +8,16 @@ rule fk_convergence:
         registry=config["claims"]["registry"],
     output:
         traces=expand("results/fk/trace_{method}.csv", method=FK_METHODS),
-        convergence="results/fk/convergence.csv",
+        convergence=report(
+            "results/fk/convergence.csv", caption="../report/captions/convergence.rst", category="Tables", subcategory="FK"
+        ),
         operations="results/fk/operation_counts.csv",
         eq40_checks="results/fk/eq40_checks.csv",
         verdicts="results/fk/verdicts.json",
     log:
         "logs/fk/fk_convergence.log",
+    benchmark:
+        "logs/benchmarks/fk/fk_convergence.tsv"
     params:
         geometry=config["geometry"],
         test_pose=pose_param("test_pose"),
@@ -39,14 +43,22 @@ rule fig09_11:
         convergence="results/fk/convergence.csv",
     output:
         notebook="results/notebooks/fig09_11_convergence.ipynb",
-        fig09_png="results/figures/fig09.png",
+        fig09_png=report(
+            "results/figures/fig09.png", caption="../report/captions/fig09.rst", category="Figures", subcategory="Fig. 9"
+        ),
         fig09_svg="results/figures/fig09.svg",
-        fig10_png="results/figures/fig10.png",
+        fig10_png=report(
+            "results/figures/fig10.png", caption="../report/captions/fig10.rst", category="Figures", subcategory="Fig. 10"
+        ),
         fig10_svg="results/figures/fig10.svg",
-        fig11_png="results/figures/fig11.png",
+        fig11_png=report(
+            "results/figures/fig11.png", caption="../report/captions/fig11.rst", category="Figures", subcategory="Fig. 11"
+        ),
         fig11_svg="results/figures/fig11.svg",
     log:
         "logs/figures/fig09_11.log",
+    benchmark:
+        "logs/benchmarks/figures/fig09_11.tsv"
     params:
         parameters=notebook_parameters(test_pose=pose_param("test_pose")),
     conda:
@@ -62,3 +74,5 @@ FINAL_TARGETS.extend(
 )
 VERDICT_FILES.append("results/fk/verdicts.json")
 NOTEBOOKS.append("results/notebooks/fig09_11_convergence.ipynb")
+BENCHMARKS.append("logs/benchmarks/fk/fk_convergence.tsv")
+BENCHMARKS.append("logs/benchmarks/figures/fig09_11.tsv")

@@ -9,6 +9,8 @@ rule ik_verification:
         verdicts="results/ik/verdicts.json",
     log:
         "logs/ik/ik_verification.log",
+    benchmark:
+        "logs/benchmarks/ik/ik_verification.tsv"
     params:
         geometry=config["geometry"],
         test_pose=pose_param("test_pose"),
@@ -21,3 +23,4 @@ rule ik_verification:
 
 FINAL_TARGETS.append("results/ik/test_pose.json")
 VERDICT_FILES.append("results/ik/verdicts.json")
+BENCHMARKS.append("logs/benchmarks/ik/ik_verification.tsv")

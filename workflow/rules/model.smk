@@ -6,13 +6,17 @@ rule model:
     input:
         registry=config["claims"]["registry"],
     output:
-        q_comparison="results/model/q_comparison.csv",
+        q_comparison=report(
+            "results/model/q_comparison.csv", caption="../report/captions/q_comparison.rst", category="Tables", subcategory="Model"
+        ),
         block_summary="results/model/q_block_summary.csv",
         npz="results/model/Q.npz",
         structure="results/model/structure.txt",
         verdicts="results/model/verdicts.json",
     log:
         "logs/model/model.log",
+    benchmark:
+        "logs/benchmarks/model/model.tsv"
     params:
         geometry=config["geometry"],
         test_pose=pose_param("test_pose"),
@@ -32,3 +36,4 @@ FINAL_TARGETS.extend(
     ]
 )
 VERDICT_FILES.append("results/model/verdicts.json")
+BENCHMARKS.append("logs/benchmarks/model/model.tsv")

@@ -1,7 +1,12 @@
-# The self-contained offline HTML report: summary, claims ledger, one section per executed notebook
-# (NOTEBOOKS, filled by the figure rules), provenance (git, versions, config files with sha256).
-# The notebook list is read through an input function at DAG time, so this file may be included
-# before or after the figure rules. The lead adds "results/report/index.html" to rule all.
+# The self-contained offline HTML report: summary, claims ledger, one section per stage and figure
+# (metadata in workflow/report/figures.yaml), the executed notebooks (NOTEBOOKS, filled by the figure
+# rules), methods (workflow/report/methods.md) and provenance (git, versions, config sha256, CPU, wall
+# time per stage from the BENCHMARKS files). All lists are read through input functions at DAG time, so
+# this file may be included before or after the stage rules.
+from isolator.report import section_files
+
+
+REPORT_SECTIONS = "workflow/report/figures.yaml"
 
 
 rule report:
@@ -10,14 +15,24 @@ rule report:
         ledger="results/claims/claims.csv",
         registry=config["claims"]["registry"],
         template="workflow/report/template.html.j2",
+        sections=REPORT_SECTIONS,
+        methods="workflow/report/methods.md",
+        # figures and tables named by figures.yaml that a stage of this workflow builds
+        section_files=lambda wildcards: [
+            p for p in section_files(Path(workflow.basedir, REPORT_SECTIONS)) if p in set(FINAL_TARGETS)
+        ],
+        benchmarks=lambda wildcards: BENCHMARKS,
     output:
         html="results/report/index.html",
         claims="results/report/claims.csv",
     log:
         "logs/report/report.log",
+    benchmark:
+        "logs/benchmarks/report/report.tsv"
     params:
         # config files of this run (configfile directive and --configfile), listed with sha256
         config_files=lambda wildcards: [str(p) for p in workflow.configfiles],
+        run_config=lambda wildcards: dict(config),
     conda:
         CONDA_ENV
     script:

@@ -5,11 +5,15 @@ rule stiffness:
     input:
         registry=config["claims"]["registry"],
     output:
-        sizing="results/stiffness/sizing.csv",
+        sizing=report(
+            "results/stiffness/sizing.csv", caption="../report/captions/sizing.rst", category="Tables", subcategory="Stiffness"
+        ),
         ratio_curve="results/stiffness/ratio_curve.csv",
         verdicts="results/stiffness/verdicts.json",
     log:
         "logs/stiffness/stiffness.log",
+    benchmark:
+        "logs/benchmarks/stiffness/stiffness.tsv"
     params:
         geometry=config["geometry"],
         stiffness=config["stiffness"],
@@ -21,3 +25,4 @@ rule stiffness:
 
 FINAL_TARGETS.extend(["results/stiffness/sizing.csv", "results/stiffness/ratio_curve.csv"])
 VERDICT_FILES.append("results/stiffness/verdicts.json")
+BENCHMARKS.append("logs/benchmarks/stiffness/stiffness.tsv")
