@@ -9,6 +9,7 @@ timing:
   paper_case_repeats: 200
   bootstrap: {resamples: 50, level: 0.95, seed: 1}
 singularity:
+  geometries: [paper_table]   # the exact polynomials of the drawn layout only (the default adds formula, control)
   grid_resolution: 32
   check_points: 50
   relation_poses: 50

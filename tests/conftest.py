@@ -50,6 +50,9 @@ def test_pose():
 
 
 WORKFLOW_FILES = ("Snakefile", "workflow", "config", "notebooks")
+QUICK_PROFILE = ("--configfile", "config/quick.yaml")
+#: files a test adds to the quick run (not pipeline outputs), ignored when comparing runs
+TEST_ARTEFACTS = ("results/report/browser-screenshot.png",)
 
 
 def copy_workflow(dest: Path) -> Path:
@@ -82,10 +85,11 @@ def workflow_copy(tmp_path: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def quick_run(tmp_path_factory) -> Path:
-    """The workflow run once per session on the quick profile (config/quick.yaml) up to the report, in a
-    scratch copy; returns the copy's directory (results/report/index.html, results/claims/claims.csv...)."""
+    """The whole workflow (default target) run once per session on the quick profile (config/quick.yaml)
+    in a scratch copy; returns the copy's directory (results/report/index.html, results/claims/claims.csv...).
+    Tests only read it (the browser test adds its screenshot under results/report/)."""
     d = copy_workflow(tmp_path_factory.mktemp("quick_run"))
-    proc = run_snakemake(d, "results/report/index.html", "--configfile", "config/quick.yaml")
+    proc = run_snakemake(d, *QUICK_PROFILE, timeout=900)
     if proc.returncode != 0:
         raise AssertionError(f"quick run failed:\n{proc.stderr[-4000:]}")
     return d

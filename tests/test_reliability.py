@@ -1,0 +1,90 @@
+"""Interrupted runs and determinism of the `quick` workflow (issue 7).
+
+One uninterrupted run is the baseline. A second run in another directory must give the same outputs
+apart from what ``isolator.pipeline.VOLATILE`` lists (times, provenance); a run killed while a job is
+running (SIGTERM, and separately SIGKILL) and resumed as the README says must give them too; and a
+finished run has nothing left to do.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from isolator.pipeline import compare_results
+
+from .conftest import QUICK_PROFILE as QUICK
+from .conftest import TEST_ARTEFACTS, copy_workflow, run_snakemake
+
+
+def _quick_run(workdir: Path, *extra: str) -> subprocess.CompletedProcess:
+    proc = run_snakemake(workdir, *QUICK, *extra, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc
+
+
+@pytest.fixture(scope="module")
+def baseline(quick_run) -> Path:
+    """The session's uninterrupted quick run."""
+    return quick_run
+
+
+def differences(a: Path, b: Path) -> list[str]:
+    """compare_results, less the files tests add to a run (not pipeline outputs)."""
+    return [d for d in compare_results(a, b) if not d.startswith(TEST_ARTEFACTS)]
+
+
+def _start(workdir: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "snakemake", "--cores", "2", *QUICK],
+        cwd=workdir,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+
+
+def _wait_for_running_job(workdir: Path, proc: subprocess.Popen, after: str, timeout: float = 300) -> None:
+    """Wait until `after` exists (the run is past its first stages) and some output is incomplete."""
+    incomplete = workdir / ".snakemake" / "incomplete"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            pytest.fail(f"the run ended (rc {proc.returncode}) before it could be interrupted")
+        if (workdir / after).exists() and incomplete.is_dir() and any(incomplete.iterdir()):
+            return
+        time.sleep(0.05)
+    pytest.fail("no job was seen running")
+
+
+def test_second_run_is_identical_and_has_nothing_to_do(baseline, tmp_path):
+    again = _quick_run(baseline, "-n")
+    assert "Nothing to be done" in again.stdout + again.stderr
+    other = copy_workflow(tmp_path)
+    _quick_run(other)
+    assert differences(baseline, other) == []
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_interrupted_run_resumes_to_the_same_outputs(baseline, tmp_path, sig):
+    work = copy_workflow(tmp_path)
+    proc = _start(work)
+    try:
+        _wait_for_running_job(work, proc, after="results/model/Q.npz")
+        os.killpg(proc.pid, sig)
+        proc.wait(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    # as the README says: unlock (needed after SIGKILL), then rerun the incomplete jobs
+    unlock = run_snakemake(work, *QUICK, "--unlock")
+    assert unlock.returncode == 0, unlock.stderr[-2000:]
+    _quick_run(work, "--rerun-incomplete")
+    assert differences(baseline, work) == []
