@@ -161,20 +161,21 @@ def stiffness_stage(
             {"stiffness_N_per_mm": sz.isolator_stiffness, "k_d": sz.k_d, "k_x": sz.k_x, "k_y": sz.k_y},
             cmp,
             f"Eq. 45 gives k_d = {sz.k_d:.2f} N/mm and Eqs. 41-42 k_z = {sz.k_z:.1f}, k_x = {sz.k_x:.1f}, "
-            f"k_y = {sz.k_y:.1f} N/mm; the printed 280 is reproduced only by using k_m in place of k_d "
+            f"k_y = {sz.k_y:.1f} N/mm; the printed {pv:g} is reproduced only by using k_m in place of k_d "
             f"(4 k_m cos(theta) = {alt_ky:.1f}, 6 k_m sin(theta) = {alt_kz:.1f}); {art}.",
         )
     )
     # S3: static deformation under the rated load.
     pv = paper_value(registry, "S3")["deformation_mm"]
+    k_printed = paper_value(registry, "S2")["stiffness_N_per_mm"]
     cmp = compare_printed(sz.deformation, pv)
     verdicts.append(
         _decide(
             "S3",
             {"deformation_mm": sz.deformation},
             cmp,
-            f"{load:g} N / k_z = {sz.deformation:.2f} mm with k_z of Eqs. 41, 45; the printed 7.2 mm follows "
-            f"from the printed 280 N/mm only approximately ({load / 280:.2f} mm) and from "
+            f"{load:g} N / k_z = {sz.deformation:.2f} mm with k_z of Eqs. 41, 45; the printed {pv:g} mm follows "
+            f"from the printed {k_printed:g} N/mm only approximately ({load / k_printed:.2f} mm) and from "
             f"4 k_m cos(theta) = {alt_ky:.1f} N/mm as {load / alt_ky:.2f} mm; {art}.",
         )
     )
@@ -183,14 +184,16 @@ def stiffness_stage(
     ours = {"l_min_mm": sz.l_min, "l_max_mm": sz.l_max}
     cmp = compare_printed([sz.l_min, sz.l_max], [pv["l_min_mm"], pv["l_max_mm"]])
     half = 0.5 * (pv["l_max_mm"] - pv["l_min_mm"])
+    centre = 0.5 * (pv["l_max_mm"] + pv["l_min_mm"])
+    d_printed = paper_value(registry, "S3")["deformation_mm"]
     verdicts.append(
         _decide(
             "S4",
             ours,
             cmp,
             f"IK (Eq. 46) with the platform moved vertically by +-{sz.deformation:.2f} mm (the S3 deformation) "
-            f"gives {sz.l_min:.1f}-{sz.l_max:.1f} mm; the printed range is 160 +- {half:.2f} mm and "
-            f"{half:.2f} = 7.2 / sin(theta) = {7.2 / math.sin(math.radians(g.theta_deg)):.2f}, which divides "
+            f"gives {sz.l_min:.1f}-{sz.l_max:.1f} mm; the printed range is {centre:g} +- {half:.2f} mm and "
+            f"{half:.2f} ~ {d_printed:g} / sin(theta) = {d_printed / math.sin(math.radians(g.theta_deg)):.2f}, which divides "
             f"by sin(theta) where the leg geometry multiplies (a leg changes by about delta sin(theta)); {art}.",
         )
     )
