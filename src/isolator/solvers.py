@@ -402,32 +402,28 @@ def _drive(
     return x, cond.max_iter, hist, its, status, ops
 
 
-class _NewtonDQ(_Update):
-    r"""Eq. 33: :math:`x_{k+1} = x_k - J(x_k)^{-1} f(x_k)`, one LU solve per step (no explicit inverse)."""
+class _Newton(_Update):
+    r"""Newton-Raphson: :math:`x_{k+1} = x_k - J(x_k)^{-1} f(x_k)`, one LU solve per step (no explicit inverse)."""
 
-    def __init__(self, Q: FloatArray) -> None:
-        self.Q = Q
+    def __init__(self, jac: Callable[[FloatArray], FloatArray]) -> None:
+        self.jac = jac
 
     def step(self, k: int, x: FloatArray, f: FloatArray) -> FloatArray:
-        J = jacobian(self.Q, x)
+        J = self.jac(x)
         self.ops["jacobian_evaluations"] += 1
         self.ops["linear_solves"] += 1
         self.ops["f_evaluations_used_by_update"] += 1
         return x - _solve(J, f)
 
 
-class _NewtonEuler(_Update):
-    r"""Newton on the rotation-matrix model: :math:`y_{k+1} = y_k - J_E(y_k)^{-1} f_E(y_k)` (6 x 6)."""
+def _NewtonDQ(Q: FloatArray) -> _Newton:
+    """Eq. 33 on the eight quadratic equations, with :math:`J` of Eq. 35."""
+    return _Newton(lambda x: jacobian(Q, x))
 
-    def __init__(self, geometry: Geometry) -> None:
-        self.g = geometry
 
-    def step(self, k: int, y: FloatArray, f: FloatArray) -> FloatArray:
-        J = euler_leg_jacobian(self.g, y)
-        self.ops["jacobian_evaluations"] += 1
-        self.ops["linear_solves"] += 1
-        self.ops["f_evaluations_used_by_update"] += 1
-        return y - _solve(J, f)
+def _NewtonEuler(geometry: Geometry) -> _Newton:
+    r"""Newton on the rotation-matrix model, :math:`y = (P, \alpha, \beta, \gamma)` (6 x 6)."""
+    return _Newton(lambda y: euler_leg_jacobian(geometry, y))
 
 
 class _BroydenPaper(_Update):
