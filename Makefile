@@ -61,7 +61,7 @@ cluster: $(STAMP)
 	$(PY) -m snakemake --workflow-profile workflow/profiles/slurm
 
 lint: $(STAMP)
-	$(PY) -m ruff check src tests workflow/scripts
+	$(PY) -m ruff check src tests workflow/scripts bench
 	$(PY) -m snakemake --lint
 
 fig06 fig09 fig10 fig11 fig12 fig13 timing: $(STAMP)
