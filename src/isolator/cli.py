@@ -18,10 +18,11 @@ import yaml
 
 from .claims import to_jsonable
 from .config import ConfigError, validate_config
+from .design import conditioning
 from .geometry import Geometry, load_geometry
 from .kinematics import leg_lengths
 from .quaternion import dual_quaternion_from_pose, euler_from_rotation, rotation_from_euler
-from .stiffness import cartesian_stiffness, line_jacobian, outrigger_stiffness
+from .stiffness import cartesian_stiffness, outrigger_stiffness
 
 __all__ = ["main", "conditioning", "build_parser"]
 
@@ -35,21 +36,6 @@ EXAMPLES = """examples:
 
 class CLIError(Exception):
     """A user error: printed as one line, exit status 2."""
-
-
-def conditioning(geometry: Geometry, P: Any, R: Any) -> dict[str, float]:
-    """Distance-to-singularity measures of the normalised 6x6 line Jacobian at a pose.
-
-    Returns the inverse condition number (0 at a singularity, 1 at best) and the smallest singular
-    value. The Jacobian mixes mm and dimensionless rows; the moment rows are divided by the
-    platform radius (the largest |a_i|) so both blocks are of order one.
-    """
-    J = line_jacobian(geometry, P, R, normalised=True)
-    scale = float(np.max(np.linalg.norm(geometry.a, axis=1)))
-    Jn = J.copy()
-    Jn[:, 3:] /= scale
-    sv = np.linalg.svd(Jn, compute_uv=False)
-    return {"inverse_condition_number": float(sv[-1] / sv[0]), "smallest_singular_value": float(sv[-1])}
 
 
 def _geometry_from(args: argparse.Namespace) -> Geometry:

@@ -37,6 +37,9 @@ __all__ = [
     "initial_leg_length_printed",
     "load_geometry",
     "VARIANTS",
+    "FAMILY_AXES_DEG",
+    "layout_family",
+    "paper_family_parameters",
 ]
 
 # Sec. 4.1, as printed (mm).
@@ -293,3 +296,145 @@ def load_geometry(name_or_mapping: str | Mapping[str, Any] | Geometry = "paper_t
     except (TypeError, ValueError) as exc:
         raise ValueError(f"geometry joints must be numeric 6x3 arrays: {exc}") from None
     return Geometry(label, a, b, **dims)
+
+
+# ---------------------------------------------------------------------------------------------
+# parameterised joint layouts (issue 9)
+# ---------------------------------------------------------------------------------------------
+
+#: Angular positions (degrees, about +z from +x) of the three pair axes of :func:`layout_family`.
+FAMILY_AXES_DEG = (-60.0, 60.0, 180.0)
+
+
+def _finite_angle(value: float, name: str, lo: float, hi: float, lo_open: bool, hi_open: bool) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number of degrees; got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite; got {v}")
+    below = v <= lo if lo_open else v < lo
+    above = v >= hi if hi_open else v > hi
+    if below or above:
+        lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
+        raise ValueError(f"{name} must lie in {lb}{lo:g}, {hi:g}{rb} degrees; got {v}")
+    return v
+
+
+def layout_family(
+    h: float,
+    u: float,
+    d: float,
+    s: float,
+    theta_deg: float,
+    alpha_deg: float,
+    beta_deg: float,
+    name: str = "family",
+) -> Geometry:
+    r"""Semi-regular 6-6 joint layout: joints in pairs about three axes 120 degrees apart.
+
+    The installation envelope of Sec. 2.2 is kept (joint radii and heights); only the angular
+    positions of the joints change. Leg ``i`` joins platform joint ``a_i`` to base joint ``b_i``.
+
+    Parameters
+    ----------
+    h, u, d, s : float
+        Height, platform and base centre-to-boundary distances and joint offset, mm (as
+        :func:`joints_from_formula`). ``u < d`` is required.
+    theta_deg : float
+        Outrigger angle to the horizontal plane, degrees, in (0, 90).
+    alpha_deg : float
+        Half-angle between the two platform joints of a pair, degrees, in [0, 60].
+    beta_deg : float
+        Half-angle between the two base joints of a pair, degrees, in [0, 60].
+    name : str
+        Label stored in :attr:`Geometry.name`.
+
+    Returns
+    -------
+    Geometry
+        With ``meta = {"family": {"alpha_deg": ..., "beta_deg": ...}}``.
+
+    Raises
+    ------
+    ValueError
+        A non-finite or out-of-range angle (the message names the argument), ``u >= d``, or an
+        invalid length (from :class:`Geometry`).
+
+    Notes
+    -----
+    With pair axes :math:`\phi_k \in (-60^\circ, 60^\circ, 180^\circ)` (``FAMILY_AXES_DEG``),
+    :math:`k = 0, 1, 2`, and :math:`\sigma = (-1, +1)` for the first and second joint of a pair,
+    joint :math:`i = 2k + j + 1` (:math:`j = 0, 1`) is
+
+    .. math::
+        a_i = [(u + s\cos\theta)\,c(\phi_k + \sigma_j\alpha),\; -s\sin\theta], \qquad
+        b_i = [(d - s\cos\theta)\,c(\phi_k + \sigma_j\beta),\; s\sin\theta]
+
+    with :math:`c(\psi) = (\cos\psi, \sin\psi)`. Members:
+
+    * ``alpha = beta = 30``: the six joints at -90, -30, 30, 90, 150, 210 degrees on both
+      platform and base, in the order of Sec. 2.2, with every leg in a vertical plane through the
+      z axis (radial legs). This is the paper's layout (:func:`paper_family_parameters`); it
+      equals ``load_geometry("paper_formula")`` to rounding.
+    * ``alpha = beta`` (any value): platform and base hexagons are similar and aligned and every
+      leg is radial, so no leg has a moment about the z axis and the line Jacobian is singular
+      at the nominal pose (rotation about z is unconstrained to first order).
+    * ``beta = 60 - alpha`` with ``0 < alpha < 30``: the base joints form pairs of half-angle
+      ``alpha`` about the axes rotated by 60 degrees (0, 120, 240), and the two legs from a
+      platform pair run to two *different* base pairs. This is the usual semi-regular 6-6
+      Gough-Stewart topology (short platform edges over long base edges, the shape of the cubic
+      configuration and its relatives). Whether a member is exactly the cubic configuration
+      (mutually orthogonal legs) also depends on ``h, u, d, s, theta``; this function does not
+      impose it. ``alpha = 0`` makes the platform joints of a pair coincide (a 3-6 layout);
+      ``beta = 0`` likewise on the base.
+    * ``alpha`` and ``beta`` are offsets from shared axes, so ``alpha = 60`` (or ``beta = 60``)
+      makes joints of neighbouring pairs coincide.
+
+    References
+    ----------
+    Zheng et al. (2023), Sec. 2.2 (envelope formulas, joint order).
+    """
+    th = _finite_angle(theta_deg, "theta_deg", 0.0, 90.0, True, True)
+    al = _finite_angle(alpha_deg, "alpha_deg", 0.0, 60.0, False, False)
+    be = _finite_angle(beta_deg, "beta_deg", 0.0, 60.0, False, False)
+    dims = {"h": h, "u": u, "d": d, "s": s}
+    for k, v in dims.items():
+        try:
+            dims[k] = float(v)
+        except (TypeError, ValueError):
+            raise ValueError(f"{k} must be a length in mm; got {v!r}") from None
+        if not (math.isfinite(dims[k]) and dims[k] > 0):
+            raise ValueError(f"{k} must be a positive finite length in mm; got {dims[k]}")
+    if dims["u"] >= dims["d"]:
+        raise ValueError(f"u ({dims['u']}) must be smaller than d ({dims['d']})")
+    t = math.radians(th)
+    ra = dims["u"] + dims["s"] * math.cos(t)
+    rb = dims["d"] - dims["s"] * math.cos(t)
+    za = -dims["s"] * math.sin(t)
+    zb = dims["s"] * math.sin(t)
+    a_rows, b_rows = [], []
+    for phi in FAMILY_AXES_DEG:
+        for sign in (-1.0, 1.0):
+            pa = math.radians(phi + sign * al)
+            pb = math.radians(phi + sign * be)
+            a_rows.append((ra * math.cos(pa), ra * math.sin(pa), za))
+            b_rows.append((rb * math.cos(pb), rb * math.sin(pb), zb))
+    return Geometry(
+        str(name),
+        np.array(a_rows),
+        np.array(b_rows),
+        theta_deg=th,
+        meta={"family": {"alpha_deg": al, "beta_deg": be}},
+        **dims,
+    )
+
+
+def paper_family_parameters() -> tuple[float, float]:
+    """``(alpha_deg, beta_deg)`` of :func:`layout_family` that reproduce the Sec. 2.2 layout: ``(30, 30)``.
+
+    References
+    ----------
+    Zheng et al. (2023), Sec. 2.2.
+    """
+    return 30.0, 30.0
