@@ -14,10 +14,9 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .claims import to_jsonable
-from .config import ConfigError, validate_config
+from .config import ConfigError, read_yaml, validate_config
 from .design import conditioning
 from .geometry import Geometry, load_geometry
 from .kinematics import leg_lengths
@@ -45,12 +44,9 @@ def _geometry_from(args: argparse.Namespace) -> Geometry:
     if name in ("paper_table", "paper_formula"):
         return load_geometry(name)
     try:
-        with open(name, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh) or {}
-    except OSError as exc:
-        raise CLIError(f"--geometry: cannot read {name!r} ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise CLIError(f"--geometry: {name!r} is not valid YAML ({str(exc).splitlines()[0]})") from None
+        data = read_yaml(name)
+    except ConfigError as exc:
+        raise CLIError(f"--geometry: {exc}") from None
     if not isinstance(data, dict):
         raise CLIError(f"--geometry: {name!r} must hold a mapping")
     cfg = {"geometry": data["geometry"]} if "geometry" in data else {"geometry": data}

@@ -16,7 +16,7 @@ import yaml
 from jsonschema import Draft202012Validator, validators
 from jsonschema.exceptions import ValidationError
 
-__all__ = ["ConfigError", "SCHEMA_PATH", "load_schema", "validate_config", "load_config", "main"]
+__all__ = ["ConfigError", "SCHEMA_PATH", "load_schema", "validate_config", "read_yaml", "load_config", "main"]
 
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -142,6 +142,24 @@ def validate_config(cfg: MutableMapping[str, Any], schema: Mapping[str, Any] | N
     _semantic_checks(cfg)
 
 
+def read_yaml(path: str | Path) -> Any:
+    """Read a YAML file (empty file -> ``{}``).
+
+    Raises
+    ------
+    ConfigError
+        The file cannot be read or is not valid YAML; one line naming the file.
+    """
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh)
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the configuration ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    return {} if data is None else data
+
+
 def load_config(path: str | Path) -> dict[str, Any]:
     """Load a YAML configuration file and validate it (defaults filled).
 
@@ -150,13 +168,7 @@ def load_config(path: str | Path) -> dict[str, Any]:
     ConfigError
         The file cannot be read or parsed, or does not validate.
     """
-    try:
-        with open(path, encoding="utf-8") as fh:
-            cfg = yaml.safe_load(fh) or {}
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the configuration ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    cfg = read_yaml(path)
     validate_config(cfg)
     return cfg
 
