@@ -103,6 +103,7 @@ def test_timer_measures_a_known_cost_within_a_loose_factor():
     n = 2_000_000
     T.time_spin(1000, 3, sink)  # compile
     ticks = T.time_spin(n, 5, sink)
+    sink[0] += T.spin_kernel(1000, sink[0])  # warm the Python-level dispatch too (no compile/load in the wall time)
     t0 = time.perf_counter()
     for _ in range(5):
         sink[0] += T.spin_kernel(n, sink[0])
