@@ -101,6 +101,20 @@ def _semantic_checks(cfg: Mapping[str, Any]) -> None:
         raise ConfigError("geometry.joints: variant 'custom' needs joints {a: 6x3, b: 6x3} in mm")
     if g["variant"] != "custom" and "joints" in g:
         raise ConfigError(f"geometry.joints: only used with variant 'custom' (variant is {g['variant']!r})")
+    known = {"paper_table", "paper_formula", "control"}
+    if g["variant"] == "custom":
+        known.add(g.get("name", "custom"))
+    for key in ("geometries", "surface_geometries"):
+        for name in cfg["singularity"][key]:
+            if name not in known:
+                raise ConfigError(
+                    f"singularity.{key}: {name!r} is not paper_table, paper_formula, control or the name of the "
+                    "configured custom geometry (geometry.name)"
+                )
+    for key in ("alpha_deg", "beta_deg"):
+        rng = cfg["design"][key]
+        if rng["start"] > rng["stop"] or (rng["num"] > 1 and rng["start"] == rng["stop"]):
+            raise ConfigError(f"design.{key}: start ({rng['start']}) must be smaller than stop ({rng['stop']}) when num > 1")
     sw = cfg["stiffness"]["theta_sweep_deg"]
     if sw["start"] >= sw["stop"]:
         raise ConfigError(

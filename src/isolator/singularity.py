@@ -1540,7 +1540,7 @@ def polynomial_stage(cfg: Mapping[str, Any], geometry_cfg: Mapping[str, Any]) ->
     rows, js, texts, origin, certs = [], {}, {}, [], {}
     direct = set(cfg.get("formula_direct_cases", []))
     for gname in cfg["geometries"]:
-        spec = dict(geometry_cfg, variant=gname) if gname in ("paper_table", "paper_formula") else {"variant": gname}
+        spec = geometry_spec(gname, geometry_cfg)
         eg = exact_geometry(spec, control=cfg["control"])
         cert = similar_hexagon_certificate(eg)
         certs[eg.name] = cert
@@ -1604,11 +1604,36 @@ def relation_check(geometries: Sequence[Geometry], n: int, seed: int) -> dict[st
             "scale": "max |det J_x^q - 2^13 det J_line| / prod_i |row_i(J_x^q)| (Hadamard bound, the rounding scale)"}
 
 
+def geometry_spec(name: str, geometry_cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The :func:`exact_geometry` spec of an entry of ``singularity.geometries``.
+
+    ``paper_table`` and ``paper_formula`` take their dimensions from the ``geometry:`` config
+    mapping; ``control`` is the generic control design; any other name must be the ``name`` of
+    the ``geometry:`` mapping itself, a ``custom`` variant (e.g. the recommended layout of the
+    design study, ``results/design/recommended.yaml``), whose joints are converted to Rationals.
+
+    Raises
+    ------
+    ValueError
+        A name that is neither a variant nor the name of the configured custom geometry.
+    """
+    if name in ("paper_table", "paper_formula"):
+        return dict(geometry_cfg, variant=name)
+    if name == "control":
+        return {"variant": "control"}
+    if geometry_cfg.get("variant") == "custom" and name in (geometry_cfg.get("name", "custom"), "custom"):
+        return dict(geometry_cfg)
+    raise ValueError(
+        f"singularity geometry {name!r}: expected paper_table, paper_formula, control or the name of the "
+        f"configured custom geometry ({geometry_cfg.get('name', 'custom')!r})"
+    )
+
+
 def numeric_geometries(cfg: Mapping[str, Any], geometry_cfg: Mapping[str, Any]) -> list[Geometry]:
     """Floating-point geometries of ``cfg['geometries']`` (joints as the exact ones)."""
     out = []
     for gname in cfg["geometries"]:
-        spec = dict(geometry_cfg, variant=gname) if gname in ("paper_table", "paper_formula") else {"variant": gname}
+        spec = geometry_spec(gname, geometry_cfg)
         eg = exact_geometry(spec, control=cfg["control"])
         g = eg.numeric
         out.append(Geometry(eg.name, g.a, g.b, g.h, g.u, g.d, g.s, g.theta_deg))

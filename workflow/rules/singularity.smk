@@ -3,15 +3,23 @@
 # conditioning of the line Jacobian; margins to the singular set; verdicts J1, Y1-Y5.
 
 import json
+import re
 
 SING = config["singularity"]
 SING_CASES = [f"fig12{k}" for k in SING["fig12_orientations"]] + [f"fig13{k}" for k in SING["fig13_positions"]]
 SING_SURFACES = [f"{c}_{g}" for g in SING["surface_geometries"] for c in SING_CASES]
 
 
+# geometry names: the paper's variants, the control design, and a custom geometry of the config by its name
+SING_GEOMETRY_NAMES = ["paper_table", "paper_formula", "control"] + (
+    [config["geometry"].get("name", "custom")] if config["geometry"]["variant"] == "custom" else []
+)
+SING_GEOMETRY_RE = "|".join(re.escape(n) for n in SING_GEOMETRY_NAMES)
+
+
 wildcard_constraints:
-    geometry="paper_table|paper_formula|control",
-    sing_case="fig1[23][a-z]_(paper_table|paper_formula|control)",
+    geometry=SING_GEOMETRY_RE,
+    sing_case=f"fig1[23][a-z]_({SING_GEOMETRY_RE})",
 
 
 rule singularity_polynomials:

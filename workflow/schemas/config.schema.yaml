@@ -46,7 +46,9 @@ properties:
         description: joint coordinates from the Sec. 4.1 table, the Sec. 2.2 formulas, or given explicitly
       name:
         type: string
-        description: label of a custom geometry
+        pattern: "^[A-Za-z][A-Za-z0-9_]*$"
+        not: {enum: [paper_table, paper_formula, control, custom]}
+        description: label of a custom geometry (letters, digits, underscores); singularity.geometries may name it
       h: {type: number, exclusiveMinimum: 0, default: 100, description: isolator height in mm}
       u: {type: number, exclusiveMinimum: 0, default: 77, description: platform centre-to-boundary distance in mm}
       d: {type: number, exclusiveMinimum: 0, default: 225, description: base centre-to-boundary distance in mm}
@@ -190,11 +192,11 @@ properties:
     properties:
       geometries:
         type: array
-        items: {enum: [paper_table, paper_formula, control]}
+        items: {type: string, pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
         minItems: 1
         uniqueItems: true
         default: [paper_table, paper_formula, control]
-        description: joint sets whose exact locus polynomials are derived (Sec. 4.1 table, Sec. 2.2 formulas, generic control)
+        description: joint sets whose exact locus polynomials are derived (paper_table = Sec. 4.1 table, paper_formula = Sec. 2.2 formulas, control = generic control, or the name of a custom geometry)
       control:
         type: object
         additionalProperties: false
@@ -232,7 +234,7 @@ properties:
         description: denominator bound of the stereographic coordinates of the exact unit quaternions of Fig. 12
       surface_geometries:
         type: array
-        items: {enum: [paper_table, paper_formula, control]}
+        items: {type: string, pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
         uniqueItems: true
         default: [paper_table]
         description: geometries whose loci are sampled (one surface job per case and geometry); the first is drawn in Figs. 12-13
@@ -287,6 +289,73 @@ properties:
           position_max_mm: {type: number, exclusiveMinimum: 0, default: 200, description: position search radius, mm}
           rotation_max_deg: {type: number, exclusiveMinimum: 0, maximum: 180, default: 90, description: rotation search radius, degrees}
       seed: {type: integer, minimum: 0, default: 5, description: seed of every random sample of the stage}
+  design:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >-
+      design_study stage (beyond the paper): sweep of the joint-layout family of isolator.geometry.layout_family
+      in the installation envelope of geometry (h, u, d, s), and the recommended layout
+    properties:
+      alpha_deg:
+        type: object
+        additionalProperties: false
+        required: [start, stop, num]
+        default: {start: 0, stop: 60, num: 25}
+        description: platform pair half-angles alpha, degrees in [0, 60] (paper layout 30)
+        properties:
+          start: {type: number, minimum: 0, maximum: 60}
+          stop: {type: number, minimum: 0, maximum: 60}
+          num: {type: integer, minimum: 1, maximum: 1000}
+      beta_deg:
+        type: object
+        additionalProperties: false
+        required: [start, stop, num]
+        default: {start: 0, stop: 60, num: 25}
+        description: base pair half-angles beta, degrees in [0, 60] (paper layout 30)
+        properties:
+          start: {type: number, minimum: 0, maximum: 60}
+          stop: {type: number, minimum: 0, maximum: 60}
+          num: {type: integer, minimum: 1, maximum: 1000}
+      theta_deg:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}
+        default: [14, 24, 34, 44, 54]
+        description: outrigger angles of Sec. 2.2, degrees, one shard of the sweep each (geometry.theta_deg is always added)
+      workspace_samples: {type: integer, minimum: 1, maximum: 1000000, default: 200, description: poses of the workspace box scored per layout}
+      seed: {type: integer, minimum: 0, default: 20230309, description: seed of the workspace sample}
+      balance_tolerance:
+        type: number
+        exclusiveMinimum: 0
+        default: 0.1
+        description: a layout is balanced if |max(K_xx, K_yy) / K_zz - 1| is at most this (the balance k_z = max(k_x, k_y) of Eq. 44)
+      min_joint_spacing_mm: {type: number, minimum: 0, default: 20, description: a layout is feasible if no two platform (base) joints are closer, mm}
+      max_outrigger_misalignment_deg:
+        type: [number, "null"]
+        minimum: 0
+        default: null
+        description: optional feasibility limit on the angle between a leg and its joints' offset direction (null = no limit), degrees
+      round_mm: {type: number, exclusiveMinimum: 0, default: 0.01, description: the recommended joints are rounded to multiples of this, mm}
+      conditioning_map:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: inverse condition number on two planes through the nominal pose, paper and recommended layouts
+        properties:
+          resolution: {type: integer, minimum: 2, maximum: 2000, default: 61, description: points per axis}
+          position_mm: {type: number, exclusiveMinimum: 0, default: 20, description: half-width of the x-y plane at z = h, mm}
+          orientation_deg: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90, default: 12, description: half-width of the alpha-beta plane, degrees}
+      timing:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: sizes of the timing study rerun on the recommended layout (other timing keys as in timing)
+        properties:
+          n_chunks: {type: integer, minimum: 1, maximum: 10000, default: 4, description: number of shards}
+          poses_per_chunk: {type: integer, minimum: 1, maximum: 10000000, default: 2500, description: poses per shard}
+          paper_case_repeats: {type: integer, minimum: 1, maximum: 10000000, default: 2000, description: timed solves of the test case}
   claims:
     type: object
     additionalProperties: false

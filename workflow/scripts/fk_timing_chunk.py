@@ -1,15 +1,16 @@
 """Snakemake entry point of one fk_timing shard: sample poses, solve and time every solver (claim F4)."""
 
-from isolator.pipeline import job_logger, write_csv, write_json
+from isolator.pipeline import job_logger, job_section, write_csv, write_json
 from isolator.timing_study import run_chunk
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "fk_timing_chunk")
+geometry_cfg = job_section(sm, "geometry")  # the config's, or the input geometry file's
 rows, info = run_chunk(
     int(sm.params.chunk),
     int(sm.params.n_chunks),
-    sm.params.geometry,
-    sm.params.workspace,
+    geometry_cfg,
+    job_section(sm, "workspace"),
     sm.params.timing,
     float(sm.params.tolerance),
     int(sm.params.max_iter),

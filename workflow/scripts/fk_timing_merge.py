@@ -3,11 +3,12 @@
 import pandas as pd
 
 from isolator.claims import atomic_write_text, load_registry, write_verdicts
-from isolator.pipeline import job_logger, write_csv
+from isolator.pipeline import job_logger, job_section, write_csv
 from isolator.timing_study import f4_verdict, pair_ratios, paper_case_timing, summarize
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "fk_timing_merge")
+geometry_cfg = job_section(sm, "geometry")  # the config's, or the input geometry file's
 tcfg = sm.params.timing
 # the study table is the chunks' rows concatenated as written (no re-formatting of the floats)
 texts = []
@@ -28,7 +29,7 @@ ratios = pair_ratios(
     n_bins=int(tcfg["condition_bins"]),
 )
 paper_case = paper_case_timing(
-    sm.params.geometry,
+    geometry_cfg,
     sm.params.test_pose,
     sm.params.initial_guess,
     float(sm.params.tolerance),

@@ -3,25 +3,27 @@ and the numeric check of det J_x^q = 2^13 det J_line."""
 
 import pandas as pd
 
-from isolator.pipeline import job_logger, write_csv, write_json
+from isolator.pipeline import job_logger, job_section, write_csv, write_json
 from isolator.singularity import (
     conditioning_table,
     exact_geometry,
     exact_random_determinants,
+    geometry_spec,
     numeric_geometries,
     relation_check,
 )
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "singularity_conditioning")
+geometry_cfg = job_section(sm, "geometry")  # the config's, or the input geometry file's
 cfg, c = sm.params.singularity, sm.params.singularity["conditioning"]
-geoms = numeric_geometries(cfg, sm.params.geometry)
+geoms = numeric_geometries(cfg, geometry_cfg)
 cond = conditioning_table(geoms, sm.params.test_pose, int(c["samples"]), float(c["workspace_mm"]), float(c["workspace_deg"]),
                           int(c["path_points"]), c["deltas_mm"], int(cfg["seed"]))
 write_csv(sm.output.conditioning, cond)
 dets = []
 for name in cfg["geometries"]:
-    spec = dict(sm.params.geometry, variant=name) if name != "control" else {"variant": "control"}
+    spec = geometry_spec(name, geometry_cfg)
     eg = exact_geometry(spec, control=cfg["control"])
     dets.append(exact_random_determinants(eg, int(c["exact_samples"]), int(cfg["seed"]), float(c["workspace_mm"])))
 write_csv(sm.output.exact_dets, pd.concat(dets, ignore_index=True))

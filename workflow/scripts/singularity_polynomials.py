@@ -4,13 +4,14 @@ import json
 from pathlib import Path
 
 from isolator.claims import atomic_write_text
-from isolator.pipeline import job_logger, write_csv, write_json
+from isolator.pipeline import job_logger, job_section, write_csv, write_json
 from isolator.singularity import polynomial_stage
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "singularity_polynomials")
+geometry_cfg = job_section(sm, "geometry")  # the config's, or the input geometry file's
 cfg = dict(sm.params.singularity, geometries=[sm.wildcards.geometry])
-out = polynomial_stage(cfg, sm.params.geometry)
+out = polynomial_stage(cfg, geometry_cfg)
 write_csv(sm.output.csv, out["rows"])
 write_csv(sm.output.origin, out["origin"])
 write_json(sm.output.json, {"polynomials": out["json"], "certificates": out["certificates"]})

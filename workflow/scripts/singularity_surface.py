@@ -4,16 +4,17 @@ import json
 
 import numpy as np
 
-from isolator.pipeline import job_logger
+from isolator.pipeline import job_logger, job_section
 from isolator.singularity import numeric_geometries, sample_surface
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], f"singularity_surface_{sm.wildcards.sing_case}")
+geometry_cfg = job_section(sm, "geometry")  # the config's, or the input geometry file's
 cfg = sm.params.singularity
 case, geometry = sm.wildcards.sing_case.split("_", 1)
 with open(sm.input.polynomials, encoding="utf-8") as fh:
     poly = json.load(fh)["polynomials"][sm.wildcards.sing_case]
-g = {x.name: x for x in numeric_geometries(dict(cfg, geometries=[geometry]), sm.params.geometry)}[geometry]
+g = {x.name: x for x in numeric_geometries(dict(cfg, geometries=[geometry]), geometry_cfg)}[geometry]
 if poly["kind"] == "position":
     box, mode = cfg["position_box_mm"], "position"
 else:
