@@ -9,14 +9,14 @@ SNAKEMAKE := $(PY) -m snakemake --workflow-profile workflow/profiles/default --c
 # hard limit of `make test-cluster`, seconds (bring-up, two workflow runs, checks, teardown)
 CLUSTER_TIMEOUT ?= 600
 
-.PHONY: reproduce test test-cluster cluster lint fuzz lock clean env fig06 fig09 fig10 fig11 fig12 fig13 timing bench help chromium report snakemake-report
+.PHONY: reproduce test test-cluster cluster lint fuzz lock clean env fig06 fig09 fig10 fig11 fig12 fig13 timing design bench help chromium report snakemake-report
 
 help:
 	@echo "make reproduce   build .venv from environment.lock and run the whole pipeline -> results/report/index.html"
 	@echo "make test        unit tests, workflow tests, lint"
 	@echo "make test-cluster  (root, Debian) the quick workflow on a real local Slurm cluster vs a local run"
 	@echo "make cluster     run the whole pipeline on a Slurm cluster (workflow/profiles/slurm; see README)"
-	@echo "make fig06 ...   rebuild one figure (fig06 fig09 fig10 fig11 fig12 fig13 timing) and what it needs"
+	@echo "make fig06 ...   rebuild one figure (fig06 fig09 fig10 fig11 fig12 fig13 timing design) and what it needs"
 	@echo "make report      rebuild results/report/index.html; make snakemake-report: Snakemake's own report"
 	@echo "make fuzz        >= 10 000 hypothesis examples of forward kinematics (make test runs a few)"
 	@echo "make lock        regenerate environment.lock (hashes, Python 3.11.7) from pyproject.toml"
@@ -64,7 +64,7 @@ lint: $(STAMP)
 	$(PY) -m ruff check src tests workflow/scripts bench
 	$(PY) -m snakemake --lint
 
-fig06 fig09 fig10 fig11 fig12 fig13 timing: $(STAMP)
+fig06 fig09 fig10 fig11 fig12 fig13 timing design: $(STAMP)
 	$(SNAKEMAKE) results/figures/$@.png
 
 report: $(STAMP)

@@ -80,3 +80,16 @@ singularity:                # Sec. 5, Eqs. 47-50, Figs. 12-13 (keys described in
     position_max_mm: 200
     rotation_max_deg: 90
   seed: 5
+
+design:                     # design_study stage, beyond the paper (issue 9; keys described in the schema)
+  alpha_deg: {start: 0, stop: 60, num: 25}   # platform pair half-angle (paper layout: 30)
+  beta_deg: {start: 0, stop: 60, num: 25}    # base pair half-angle (paper layout: 30)
+  theta_deg: [14, 24, 34, 44, 54]            # outrigger angles, one shard each
+  workspace_samples: 200    # poses of the workspace box above, scored per layout
+  seed: 20230309
+  balance_tolerance: 0.1    # |max(K_xx, K_yy) / K_zz - 1| <= this
+  min_joint_spacing_mm: 20
+  max_outrigger_misalignment_deg: null
+  round_mm: 0.01            # recommended joints rounded to this, mm
+  conditioning_map: {resolution: 61, position_mm: 20, orientation_deg: 12}
+  timing: {n_chunks: 4, poses_per_chunk: 2500, paper_case_repeats: 2000}

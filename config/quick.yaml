@@ -16,3 +16,10 @@ singularity:
   conditioning: {samples: 200, exact_samples: 4, workspace_mm: 10, workspace_deg: 10, path_points: 21,
                  deltas_mm: [1.0e-6, 1.0e-3, 1.0]}
   margins: {magnitudes_deg: [0, 5, 10], directions: 60, position_max_mm: 200, rotation_max_deg: 90}
+design:
+  alpha_deg: {start: 0, stop: 60, num: 13}
+  beta_deg: {start: 0, stop: 60, num: 13}
+  theta_deg: [14, 34]
+  workspace_samples: 50
+  conditioning_map: {resolution: 21, position_mm: 20, orientation_deg: 12}
+  timing: {n_chunks: 2, poses_per_chunk: 100, paper_case_repeats: 200}

@@ -33,7 +33,9 @@ def test_quick_run_end_to_end(quick_run):
     assert decided["S1"]["verdict"] == "reproduced"
     html = (quick_run / "results" / "report" / "index.html").read_text(encoding="utf-8")
     assert "Fig. 6" in html
-    for fig in ("fig06", "fig09", "fig10", "fig11", "fig12", "fig13", "timing"):
+    assert "A better-conditioned layout" in html  # the design study's section (issue 9)
+    for fig in ("fig06", "fig09", "fig10", "fig11", "fig12", "fig13", "timing", "design", "conditioning_map",
+                "recommended_fig12", "recommended_fig13"):
         for ext in ("png", "svg"):
             assert (quick_run / "results" / "figures" / f"{fig}.{ext}").stat().st_size > 0, (fig, ext)
     # logs mirror the outputs

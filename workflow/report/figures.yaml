@@ -176,3 +176,78 @@ sections:
         caption: Orientation-singularity vibration isolator for different positions.
         claims: [Y2, Y4]
         image: results/figures/fig13.png
+
+  - id: design
+    title: A better-conditioned layout (beyond the paper)
+    paper: >-
+      not in the paper: the joint layout of Sec. 2.2 as one member of a family, in the same envelope (h, u, d, s) and
+      with the stiffness balance of Eq. 44, and the paper's singularity and timing stages rerun on the recommended member
+    claims: []
+    notebook: results/notebooks/design_study.ipynb
+    tables:
+      - path: results/design/comparison.csv
+        caption: >-
+          The Sec. 4.1 table layout, the family member alpha = beta = 30 deg (the Sec. 2.2 formulas) and the recommended
+          layout side by side: conditioning at the nominal pose and over the workspace sample, the stiffness matrix
+          K = J^T diag(k_d) J at the nominal pose, leg lengths needed and joint spacings (results/design/comparison.csv)
+      - path: results/design/recommended.yaml
+        caption: >-
+          The recommended layout as a config overlay; `isolator check --geometry results/design/recommended.yaml` and
+          every stage of the pipeline accept it (results/design/recommended.yaml)
+      - path: results/design/recommended/timing/summary.csv
+        caption: >-
+          The timing study of the FK solvers rerun on the recommended layout (design.timing sizes), all
+          condition-number bins; the paper layout's is in the timing section (results/design/recommended/timing/summary.csv)
+        where: {bin: [all]}
+        columns: [guess, method, n, convergence_rate, converged_to_truth_rate, iterations_median, time_median_ns, time_p90_ns]
+      - path: results/design/recommended/singularity/polynomials_recommended.csv
+        caption: >-
+          Exact locus polynomials of the Fig. 12-13 cases for the recommended layout, its joints as Rationals
+          (results/design/recommended/singularity/polynomials_recommended.csv)
+        columns: [case, kind, fixed, degree, terms, homogeneous, factors, identically_zero, det_relation_verified]
+    figures:
+      - id: design
+        number: null
+        caption: null
+        claims: []
+        image: results/figures/design.png
+        tables:
+          - path: results/design/sweep.csv
+            caption: >-
+              Candidate layouts of the sweep (feasible joint spacing, balanced stiffness, non-singular nominal pose), in
+              sweep order; every layout is in results/design/sweep.csv
+            where: {candidate: ["True"]}
+            columns: [theta_deg, alpha_deg, beta_deg, inverse_condition_min, inverse_condition_nominal, K_balance,
+                      K_rzrz, leg_length_min_mm, leg_length_max_mm, outrigger_misalignment_deg]
+            max_rows: 40
+        notes:
+          - >-
+            Our study, not the paper's. Worst-case inverse condition number of the normalised line Jacobian over the
+            workspace sample, and max(K_xx, K_yy)/K_zz at the nominal pose, over the pair half-angles (alpha, beta);
+            the paper's layout and the recommendation are marked.
+      - id: conditioning_map
+        number: null
+        caption: null
+        claims: []
+        image: results/figures/conditioning_map.png
+        notes:
+          - >-
+            Inverse condition number on the x-y plane at z = h (R = I) and on the Euler alpha-beta plane at the
+            nominal position, for the paper's table layout and the recommended one.
+      - id: recommended_fig12
+        number: null
+        caption: null
+        claims: []
+        image: results/figures/recommended_fig12.png
+        notes:
+          - >-
+            Fig. 12 redrawn for the recommended layout: the position-singular loci of the same four orientations,
+            from its exact polynomials (compare Fig. 12 in the singularity section).
+      - id: recommended_fig13
+        number: null
+        caption: null
+        claims: []
+        image: results/figures/recommended_fig13.png
+        notes:
+          - >-
+            Fig. 13 redrawn for the recommended layout: the orientation-singular loci at the same four positions.
