@@ -64,7 +64,7 @@ def test_unrealisable_lengths_do_not_converge():
     proc = run_cli("fk", "--lengths", *(["50"] * 6), "--json")
     assert proc.returncode == 1
     out = json.loads(proc.stdout)
-    assert out["converged"] is False and "P_mm" not in out
+    assert out["converged"] is False and "P_mm" not in out and "x" not in out and "last_iterate_x" in out
 
 
 def test_help_has_examples():

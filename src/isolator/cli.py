@@ -17,7 +17,7 @@ import numpy as np
 
 from .claims import to_jsonable
 from .config import ConfigError, read_yaml, validate_config
-from .design import conditioning
+from .design import SINGULAR_INVERSE_CONDITION, conditioning
 from .geometry import Geometry, load_geometry
 from .kinematics import leg_lengths
 from .quaternion import dual_quaternion_from_pose, euler_from_rotation, rotation_from_euler
@@ -102,9 +102,12 @@ def _cmd_fk(args: argparse.Namespace) -> dict[str, Any]:
         "converged": bool(res.converged),
         "iterations": int(res.iterations),
         "message": res.message,
-        "x": res.x,
     }
+    if not res.converged:
+        # the last iterate is not a solution: labelled as such, never as the pose
+        out["last_iterate_x"] = res.x
     if res.converged:
+        out["x"] = res.x
         out["P_mm"] = res.P
         out["euler_deg"] = euler_from_rotation(res.R, degrees=True)
         out.update(conditioning(g, res.P, res.R))
@@ -124,7 +127,7 @@ def _cmd_check(args: argparse.Namespace) -> dict[str, Any]:
         "k_d_N_per_mm": k_d,
         "K_diagonal": dict(zip(("x", "y", "z", "rx", "ry", "rz"), np.diag(K).tolist(), strict=True)),
         "K_ratio_x_z": float(K[0, 0] / K[2, 2]),
-        "nominal_pose_singular": bool(cond["inverse_condition_number"] < 1e-6),
+        "nominal_pose_singular": bool(cond["inverse_condition_number"] < SINGULAR_INVERSE_CONDITION),
         **cond,
     }
 
