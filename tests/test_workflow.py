@@ -40,3 +40,26 @@ def test_quick_run_end_to_end(quick_run):
             assert (quick_run / "results" / "figures" / f"{fig}.{ext}").stat().st_size > 0, (fig, ext)
     # logs mirror the outputs
     assert (quick_run / "logs" / "stiffness" / "stiffness.log").exists()
+
+
+def test_dry_run_with_a_custom_geometry_file(workflow_copy):
+    """A designer's geometry file as a further config file: every stage plans on it, and its name may be
+    listed among the singularity geometries (its surfaces drawn in Figs. 12-13)."""
+    from isolator.geometry import layout_family
+
+    geometry = layout_family(100, 77, 225, 9, 34, 20, 40).as_config()
+    geometry["name"] = "mine"
+    overlay = {"geometry": geometry, "singularity": {"geometries": ["paper_table", "mine"], "surface_geometries": ["mine"]}}
+    (workflow_copy / "mine.yaml").write_text(yaml.safe_dump(overlay), encoding="utf-8")
+    proc = run_snakemake(workflow_copy, "-n", "--configfile", "config/quick.yaml", "mine.yaml")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = proc.stdout + proc.stderr
+    assert "results/singularity/surface_fig12a_mine.npz" in out
+    assert "results/singularity/polynomials_mine.json" in out
+    assert "rule design_study:" in out
+    # an unknown name is a one-line config error before any job
+    overlay["singularity"]["geometries"] = ["paper_table", "yours"]
+    (workflow_copy / "mine.yaml").write_text(yaml.safe_dump(overlay), encoding="utf-8")
+    proc = run_snakemake(workflow_copy, "-n", "--configfile", "config/quick.yaml", "mine.yaml")
+    assert proc.returncode == 1
+    assert "config error: singularity.geometries: 'yours'" in proc.stderr

@@ -225,6 +225,11 @@ sections:
             Our study, not the paper's. Worst-case inverse condition number of the normalised line Jacobian over the
             workspace sample, and max(K_xx, K_yy)/K_zz at the nominal pose, over the pair half-angles (alpha, beta);
             the paper's layout and the recommendation are marked.
+          - >-
+            The recommendation follows the constraints of the design brief only (envelope, stiffness balance, joint
+            spacing, a non-singular nominal pose). It does not require straight outriggers: recommended.yaml's header
+            and the notebook give its outrigger misalignment (the angle between a leg and the direction its joint
+            offsets assume), and design.max_outrigger_misalignment_deg restricts it.
       - id: conditioning_map
         number: null
         caption: null
