@@ -1,9 +1,9 @@
 """Interrupted runs and determinism of the `quick` workflow (issue 7).
 
-One uninterrupted run is the baseline. A second run in another directory must give the same outputs
-apart from what ``isolator.pipeline.VOLATILE`` lists (times, provenance); a run killed while a job is
-running (SIGTERM, and separately SIGKILL) and resumed as the README says must give them too; and a
-finished run has nothing left to do.
+One uninterrupted run is the baseline. A run in another directory killed while a job is running
+(SIGTERM, and separately SIGKILL) and resumed as the README says must give the same outputs apart from
+what ``isolator.pipeline.VOLATILE`` lists (times, provenance), which also shows that two runs agree; and
+a finished run has nothing left to do.
 """
 
 from __future__ import annotations
@@ -63,12 +63,14 @@ def _wait_for_running_job(workdir: Path, proc: subprocess.Popen, after: str, tim
     pytest.fail("no job was seen running")
 
 
-def test_second_run_is_identical_and_has_nothing_to_do(baseline, tmp_path):
+def test_finished_run_has_nothing_to_do(baseline):
     again = _quick_run(baseline, "-n")
     assert "Nothing to be done" in again.stdout + again.stderr
-    other = copy_workflow(tmp_path)
-    _quick_run(other)
-    assert differences(baseline, other) == []
+
+
+# Determinism across runs is witnessed by the interrupted runs below: each runs the whole workflow
+# again in a fresh directory (every job, those before the interruption included) and must equal the
+# baseline. (A separate uninterrupted second run added nothing to that and cost a whole quick run.)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
