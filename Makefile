@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 CORES ?= all
 SNAKEMAKE := $(PY) -m snakemake --workflow-profile workflow/profiles/default --cores $(CORES)
 # hard limit of `make test-cluster`, seconds (bring-up, two workflow runs, checks, teardown)
-CLUSTER_TIMEOUT ?= 600
+CLUSTER_TIMEOUT ?= 1200
 
 .PHONY: reproduce test test-cluster cluster lint fuzz lock clean env fig06 fig09 fig10 fig11 fig12 fig13 timing design bench help chromium report snakemake-report
 
@@ -64,8 +64,13 @@ lint: $(STAMP)
 	$(PY) -m ruff check src tests workflow/scripts bench
 	$(PY) -m snakemake --lint
 
-fig06 fig09 fig10 fig11 fig12 fig13 timing design: $(STAMP)
+fig06 fig09 fig10 fig11 fig12 fig13 timing: $(STAMP)
 	$(SNAKEMAKE) results/figures/$@.png
+
+# the design study: the sweep figure, the conditioning maps and the paper's stages on the recommended layout
+design: $(STAMP)
+	$(SNAKEMAKE) results/figures/design.png results/figures/conditioning_map.png results/figures/recommended_fig12.png \
+		results/figures/recommended_fig13.png results/design/recommended/timing/paper_case.csv
 
 report: $(STAMP)
 	$(SNAKEMAKE) results/report/index.html

@@ -26,7 +26,11 @@ from pathlib import Path
 from isolator.pipeline import VOLATILE, compare_results
 
 # Computing stages that must run as cluster jobs whenever the workflow has them.
-REMOTE_EXPECTED = {"stiffness", "ik_verification", "model", "fk_convergence", "fk_timing", "singularity"}
+REMOTE_EXPECTED = {
+    "stiffness", "ik_verification", "model", "fk_convergence", "fk_timing", "fk_timing_chunk", "singularity",
+    "singularity_polynomials", "singularity_surface", "design_sweep", "design_singularity_polynomials",
+    "design_singularity_surface", "design_timing_chunk",
+}
 # Output prefixes of rules that must stay local (as LOCAL_OUTPUT_DIRS in workflow/rules/common.smk).
 LOCAL_OUTPUTS = ("results/figures/", "results/notebooks/", "results/report/")
 

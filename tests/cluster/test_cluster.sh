@@ -8,12 +8,12 @@
 # 3. checks (tests/cluster/check_cluster_run.py) that every non-local job ran as a Slurm job, and that the
 #    results equal those of the local run apart from isolator.pipeline.VOLATILE (times, provenance);
 # 4. tears the cluster down, also on failure or interruption.
-# Each Snakemake run has a hard timeout (ISOLATOR_CLUSTER_RUN_TIMEOUT seconds, default 540). The scratch
+# Each Snakemake run has a hard timeout (ISOLATOR_CLUSTER_RUN_TIMEOUT seconds, default 1080). The scratch
 # directory is removed on success and kept on failure (its path is printed).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 PY=${PY:-$ROOT/.venv/bin/python}
-RUN_TIMEOUT=${ISOLATOR_CLUSTER_RUN_TIMEOUT:-540}
+RUN_TIMEOUT=${ISOLATOR_CLUSTER_RUN_TIMEOUT:-1080}
 SLURM_SH=(bash "$ROOT/tests/cluster/slurm.sh")
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/isolator-cluster-test.XXXXXX")
 T0=$SECONDS
