@@ -40,9 +40,9 @@ def differences(a: Path, b: Path) -> list[str]:
     return [d for d in compare_results(a, b) if not d.startswith(TEST_ARTEFACTS)]
 
 
-def _start(workdir: Path) -> subprocess.Popen:
+def _start(workdir: Path, *extra: str) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "snakemake", "--cores", "2", *QUICK],
+        [sys.executable, "-m", "snakemake", "--cores", "2", *QUICK, *extra],
         cwd=workdir,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -73,20 +73,29 @@ def test_finished_run_has_nothing_to_do(baseline):
 # baseline. (A separate uninterrupted second run added nothing to that and cost a whole quick run.)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
-def test_interrupted_run_resumes_to_the_same_outputs(baseline, tmp_path, sig):
-    work = copy_workflow(tmp_path)
-    proc = _start(work)
+def _interrupt(work: Path, sig: signal.Signals, after: str, *extra: str) -> None:
+    """Start a quick run in `work`, kill it with `sig` while a job runs (once `after` exists), then
+    unlock the directory as the README says (needed after SIGKILL, harmless otherwise)."""
+    proc = _start(work, *extra)
     try:
-        _wait_for_running_job(work, proc, after="results/model/Q.npz")
+        _wait_for_running_job(work, proc, after=after)
         os.killpg(proc.pid, sig)
         proc.wait(timeout=120)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    # as the README says: unlock (needed after SIGKILL), then rerun the incomplete jobs
     unlock = run_snakemake(work, *QUICK, "--unlock")
     assert unlock.returncode == 0, unlock.stderr[-2000:]
+
+
+def test_interrupted_runs_resume_to_the_same_outputs(baseline, tmp_path):
+    """SIGTERM during the first run, SIGKILL during its resumed run, then a last resume (each as the
+    README says: unlock, then --rerun-incomplete): the outputs equal the uninterrupted baseline's.
+    One workflow run covers both signals and a resume of a resume."""
+    work = copy_workflow(tmp_path)
+    _interrupt(work, signal.SIGTERM, "results/model/Q.npz")
+    # an output of the later stages, so the second kill lands in the resumed run's own jobs
+    _interrupt(work, signal.SIGKILL, "results/timing/fk_study.csv", "--rerun-incomplete")
     _quick_run(work, "--rerun-incomplete")
     assert differences(baseline, work) == []
