@@ -2,11 +2,41 @@
 
 Conventions: dual quaternions ``x = (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)`` (vector parts
 first, scalar last); Euler angles by Eq. 17; millimetres and newtons.
+
+The names below are imported on first use (PEP 562), so ``import isolator.pipeline`` in a workflow
+script does not pay for sympy, numba and the solvers it does not need.
 """
 
-from .geometry import Geometry, load_geometry
-from .kinematics import leg_lengths
-from .solvers import FKResult, TerminationCondition, forward_kinematics
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .geometry import Geometry, load_geometry
+    from .kinematics import leg_lengths
+    from .solvers import FKResult, TerminationCondition, forward_kinematics
 
 __all__ = ["Geometry", "load_geometry", "leg_lengths", "forward_kinematics", "FKResult", "TerminationCondition"]
 __version__ = "0.1.0"
+
+_WHERE = {
+    "Geometry": "geometry",
+    "load_geometry": "geometry",
+    "leg_lengths": "kinematics",
+    "forward_kinematics": "solvers",
+    "FKResult": "solvers",
+    "TerminationCondition": "solvers",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(list(globals()) + list(_WHERE))
