@@ -38,7 +38,7 @@ from isolator.kinematics import leg_lengths
 from isolator.pipeline import job_section
 from isolator.quaternion import euler_from_rotation, rotation_from_euler
 from isolator.singularity import exact_geometry, geometry_spec
-from isolator.stiffness import cartesian_stiffness, outrigger_stiffness, stiffness_ratios
+from isolator.stiffness import cartesian_stiffness, line_jacobian, outrigger_stiffness, stiffness_ratios
 from isolator.workspace import perturbed_guesses, sample_poses
 
 from .conftest import ROOT
@@ -285,6 +285,15 @@ def test_conditioning_batch_equals_conditioning_pose_by_pose(layout, default_cfg
     P = np.vstack([P, [0.0, 0.0, 100.0], [5.0, 15.0, 100.0]])
     R = np.concatenate([R, np.eye(3)[None], rotation_from_euler([8.0, -5.0, 10.0], degrees=True)[None]])
     ref = np.array([conditioning(g, p, r)["inverse_condition_number"] for p, r in zip(P, R, strict=True)])
+    # independent route: the single-pose line Jacobian of isolator.stiffness, scaled and decomposed here
+    scale = np.max(np.linalg.norm(g.a, axis=1))
+    direct = []
+    for p, r in zip(P, R, strict=True):
+        J = line_jacobian(g, p, r, normalised=True)
+        J[:, 3:] /= scale
+        sv = np.linalg.svd(J, compute_uv=False)
+        direct.append(sv[-1] / sv[0])
+    assert_allclose(ref, direct, rtol=1e-10, atol=1e-15)
     got = conditioning_batch(g, P, R)
     assert got.shape == (8,)
     assert_allclose(got, ref, rtol=1e-10, atol=1e-15)

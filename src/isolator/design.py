@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from .geometry import PAPER_DIMENSIONS, Geometry, layout_family, load_geometry, paper_family_parameters
 from .kinematics import leg_lengths
 from .quaternion import rotation_from_euler
-from .stiffness import cartesian_stiffness, line_jacobian, stiffness_ratios
+from .stiffness import cartesian_stiffness, stiffness_ratios
 
 __all__ = [
     "SINGULAR_INVERSE_CONDITION",
@@ -66,12 +66,17 @@ def conditioning(geometry: Geometry, P: Any, R: Any) -> dict[str, float]:
     .. math:: J_n = [\, e_i^T,\; ((R a_i)\times e_i)^T / r \,], \qquad
               \kappa^{-1} = \sigma_{\min}(J_n) / \sigma_{\max}(J_n)
     """
-    J = line_jacobian(geometry, P, R, normalised=True)
-    scale = float(np.max(np.linalg.norm(geometry.a, axis=1)))
-    Jn = J.copy()
-    Jn[:, 3:] /= scale
-    sv = np.linalg.svd(Jn, compute_uv=False)
+    sv = _normalised_singular_values(geometry, P, R)
     return {"inverse_condition_number": float(sv[-1] / sv[0]), "smallest_singular_value": float(sv[-1])}
+
+
+def _normalised_singular_values(geometry: Geometry, P: ArrayLike, R: ArrayLike) -> np.ndarray:
+    """Singular values (descending, last axis) of the normalised line Jacobian of :func:`conditioning`, batched."""
+    from .singularity import line_jacobian_batch
+
+    J = line_jacobian_batch(geometry, P, R, normalised=True)
+    J[..., 3:] /= float(np.max(np.linalg.norm(geometry.a, axis=1)))
+    return np.linalg.svd(J, compute_uv=False)
 
 
 def _check_k_d(k_d: float | ArrayLike) -> np.ndarray:
@@ -248,11 +253,7 @@ def conditioning_batch(geometry: Geometry, P: ArrayLike, R: ArrayLike) -> np.nda
         :math:`\kappa^{-1} = \sigma_{\min}(J_n)/\sigma_{\max}(J_n)`, as :func:`conditioning`
         (moment rows divided by the platform radius :math:`\max_i |a_i|`).
     """
-    from .singularity import line_jacobian_batch
-
-    J = line_jacobian_batch(geometry, P, R, normalised=True)
-    J[..., 3:] /= float(np.max(np.linalg.norm(geometry.a, axis=1)))
-    sv = np.linalg.svd(J, compute_uv=False)
+    sv = _normalised_singular_values(geometry, P, R)
     return sv[..., -1] / sv[..., 0]
 
 
