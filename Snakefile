@@ -1,15 +1,21 @@
 # Reproduction of Zheng et al. (2023), Symmetry 15, 562. Run with `make reproduce`.
-# Thin on purpose: configuration and its validation, the stage rule files, the default target.
+# Thin on purpose: configuration and its validation, the stage rule files in order, the default target.
 
 configfile: "config/config.yaml"
 
 
 include: "workflow/rules/common.smk"
-
-
-for _rules in STAGE_RULE_FILES:
-
-    include: _rules
+# One file per stage, each with its figure rule; the design study reuses the singularity and timing
+# rules (`use rule`), so it comes after them; the ledger and the report read every stage's outputs.
+include: "workflow/rules/stiffness.smk"
+include: "workflow/rules/ik.smk"
+include: "workflow/rules/model.smk"
+include: "workflow/rules/fk.smk"
+include: "workflow/rules/timing.smk"
+include: "workflow/rules/singularity.smk"
+include: "workflow/rules/design.smk"
+include: "workflow/rules/claims.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:

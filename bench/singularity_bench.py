@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from isolator.pipeline import write_json
+from isolator.io import write_json
 from isolator.singularity import bench_grid_eval, numeric_geometries
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "results/bench/singularity_bench.json")

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from isolator.browser import find_chromium, inspect_page
-from isolator.claims import load_registry
+from isolator.ledger import load_registry
 
 ROOT = Path(__file__).resolve().parents[1]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -35,9 +35,9 @@ from isolator.design import (
 )
 from isolator.geometry import FAMILY_AXES_DEG, layout_family, load_geometry, paper_family_parameters
 from isolator.kinematics import leg_lengths
-from isolator.pipeline import job_section
 from isolator.quaternion import euler_from_rotation, rotation_from_euler
 from isolator.singularity import exact_geometry, geometry_spec
+from isolator.stages.common import job_section
 from isolator.stiffness import cartesian_stiffness, line_jacobian, outrigger_stiffness, stiffness_ratios
 from isolator.workspace import perturbed_guesses, sample_poses
 

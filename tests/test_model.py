@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
-from isolator.claims import load_registry
 from isolator.geometry import load_geometry, paper_table_joints_exact
 from isolator.kinematics import leg_lengths
+from isolator.ledger import load_registry
 from isolator.model import (
     X_ORDER,
     X_SYMBOLS,

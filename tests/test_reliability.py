@@ -2,7 +2,7 @@
 
 One uninterrupted run is the baseline. A run in another directory killed while a job is running
 (SIGTERM, and separately SIGKILL) and resumed as the README says must give the same outputs apart from
-what ``isolator.pipeline.VOLATILE`` lists (times, provenance), which also shows that two runs agree; and
+what ``isolator.compare.VOLATILE`` lists (times, provenance), which also shows that two runs agree; and
 a finished run has nothing left to do.
 """
 
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from isolator.pipeline import compare_results
+from isolator.compare import compare_results
 
 from .conftest import QUICK_PROFILE as QUICK
 from .conftest import TEST_ARTEFACTS, copy_workflow, run_snakemake

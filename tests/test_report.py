@@ -24,7 +24,7 @@ import nbformat
 import numpy as np
 import pytest
 
-from isolator.claims import Verdict, build_ledger, load_registry, write_ledger, write_verdicts
+from isolator.ledger import Verdict, build_ledger, load_registry, write_ledger, write_verdicts
 from isolator.report import external_resources, load_sections, read_benchmarks, read_ledger, write_report
 from isolator.stiffness import balanced_angle_deg, stiffness_ratios
 

@@ -3,7 +3,7 @@
 Conventions: dual quaternions ``x = (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)`` (vector parts
 first, scalar last); Euler angles by Eq. 17; millimetres and newtons.
 
-The names below are imported on first use (PEP 562), so ``import isolator.pipeline`` in a workflow
+The names below are imported on first use (PEP 562), so ``import isolator.io`` in a workflow
 script does not pay for sympy, numba and the solvers it does not need.
 """
 

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from .claims import to_jsonable
 from .config import ConfigError, read_yaml, validate_config
 from .design import SINGULAR_INVERSE_CONDITION, conditioning
 from .geometry import Geometry, load_geometry
+from .io import to_jsonable
 from .kinematics import leg_lengths
 from .quaternion import dual_quaternion_from_pose, euler_from_rotation, rotation_from_euler
 from .stiffness import cartesian_stiffness, outrigger_stiffness

@@ -1,4 +1,5 @@
-"""Configuration loading and validation against ``workflow/schemas/config.schema.yaml``.
+"""Configuration loading and validation against the package's JSON Schema, ``isolator/schemas/config.schema.yaml``
+(the workflow reads the same file through the link ``workflow/schemas/config.schema.yaml``).
 
 Errors are :class:`ConfigError` with a one-line message that names the offending key
 (dotted path) and what was expected. Defaults of the schema are filled in place.
@@ -18,7 +19,8 @@ from jsonschema.exceptions import ValidationError
 
 __all__ = ["ConfigError", "SCHEMA_PATH", "load_schema", "validate_config", "read_yaml", "load_config", "main"]
 
-SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
+#: The schema, shipped as package data (so a built wheel validates a config outside the checkout).
+SCHEMA_PATH = Path(__file__).resolve().parent / "schemas" / "config.schema.yaml"
 
 
 class ConfigError(ValueError):

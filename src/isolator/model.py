@@ -53,8 +53,8 @@ import numpy as np
 import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 
-from .claims import Verdict
 from .geometry import Geometry, load_geometry
+from .ledger import Verdict
 
 FloatArray = NDArray[np.float64]
 
@@ -711,7 +711,7 @@ def printed_numeric_entries(registry: Mapping[str, Any]) -> list[dict[str, Any]]
     Parameters
     ----------
     registry : mapping
-        The claims registry (``claims`` list), as from :func:`isolator.claims.load_registry`.
+        The claims registry (``claims`` list), as from :func:`isolator.ledger.load_registry`.
 
     Returns
     -------

@@ -33,7 +33,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from .claims import LEDGER_COLUMNS, VERDICTS, atomic_write_text, load_registry
+from .io import atomic_write_text
+from .ledger import LEDGER_COLUMNS, VERDICTS, load_registry
 
 __all__ = [
     "HIDE_INPUT_TAGS",
@@ -105,12 +106,12 @@ _REMOTE = re.compile(r"^\s*(?:https?:)?//", re.IGNORECASE)
 
 
 def read_ledger(path: str | os.PathLike[str]) -> list[dict[str, str]]:
-    """Read ``results/claims/claims.csv`` (columns :data:`isolator.claims.LEDGER_COLUMNS`).
+    """Read ``results/claims/claims.csv`` (columns :data:`isolator.ledger.LEDGER_COLUMNS`).
 
     Raises
     ------
     ValueError
-        A column is missing, an id repeats, or a verdict is not one of :data:`isolator.claims.VERDICTS`.
+        A column is missing, an id repeats, or a verdict is not one of :data:`isolator.ledger.VERDICTS`.
     """
     with open(path, encoding="utf-8", newline="") as fh:
         reader = csv.DictReader(fh)
@@ -129,7 +130,7 @@ def read_ledger(path: str | os.PathLike[str]) -> list[dict[str, str]]:
 
 
 def verdict_counts(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
-    """Number of ledger rows per verdict, for every verdict of :data:`isolator.claims.VERDICTS`."""
+    """Number of ledger rows per verdict, for every verdict of :data:`isolator.ledger.VERDICTS`."""
     counts = dict.fromkeys(VERDICTS, 0)
     for r in rows:
         if r["verdict"] not in counts:

@@ -1,7 +1,7 @@
 """Stage computations of the first two stages: stiffness sizing and IK verification.
 
 Each ``*_stage`` function takes plain config mappings and the claims registry, computes every
-quantity from the model, and returns its tables and the :class:`~isolator.claims.Verdict` list.
+quantity from the model, and returns its tables and the :class:`~isolator.ledger.Verdict` list.
 The Snakemake scripts only read inputs, call these, and write outputs.
 
 Conventions: dual quaternions ``x = (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)``, vector parts
@@ -18,9 +18,9 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq
 
-from .claims import PrintedComparison, Verdict, compare_printed, max_abs_error, paper_value
 from .geometry import PAPER_DIMENSIONS, joints_from_formula, load_geometry
 from .kinematics import leg_lengths
+from .ledger import PrintedComparison, Verdict, compare_printed, max_abs_error, paper_value
 from .model import quadratic_system
 from .quaternion import (
     dual_part_eq48,

@@ -58,8 +58,8 @@ import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 from sympy.polys.matrices import DomainMatrix
 
-from .claims import Verdict, paper_value
 from .geometry import PAPER_DIMENSIONS, Geometry, joints_from_formula_exact, load_geometry, paper_table_joints_exact
+from .ledger import Verdict, paper_value
 from .model import jacobian as dq_rows_jacobian
 from .model import quadratic_system, symbolic_quadratic_system
 from .quaternion import (

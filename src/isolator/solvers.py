@@ -1209,7 +1209,7 @@ def convergence_study(
     """
     import pandas as pd
 
-    from .claims import Verdict, paper_value
+    from .ledger import Verdict, paper_value
 
     g = load_geometry(geometry_cfg)
     P_ref = np.asarray(test_pose["P"], dtype=float)

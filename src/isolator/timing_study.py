@@ -489,7 +489,7 @@ def f4_verdict(
     ``broyden`` (ours, a converging Broyden) is reported beside it as the reading under which a
     Broyden method delivers a pose at all.
     """
-    from .claims import Verdict, paper_value
+    from .ledger import Verdict, paper_value
 
     pv = paper_value(registry, "F4")
     target = {"newton_euler": 1.0 + pv["speedup_vs_rotation_matrix_percent"] / 100.0,

@@ -7,9 +7,9 @@ Usage: check_cluster_run.py --local DIR --slurm DIR [--run-name NAME]
    the log) ran as a Slurm job: Snakemake reports its submission with a Slurm job id; the Slurm log of
    that id (.snakemake/slurm_logs/rule_X/.../<id>.log) exists and ran rule X; the Slurm controller
    lists the job as COMPLETED under this run's name; and the rule's own log says "in Slurm job <id>"
-   (the line isolator.pipeline.job_logger writes). There is at least one such job, every computing
+   (the line isolator.io.job_logger writes). There is at least one such job, every computing
    stage known here (REMOTE_EXPECTED, where present) is one, and no figure/notebook/report rule is.
-3. The results equal those of the local run apart from isolator.pipeline.VOLATILE (times, provenance).
+3. The results equal those of the local run apart from isolator.compare.VOLATILE (times, provenance).
 Exits 1 with one line per failed check.
 """
 
@@ -23,7 +23,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from isolator.pipeline import VOLATILE, compare_results
+from isolator.compare import VOLATILE, compare_results
 
 # Computing stages that must run as cluster jobs whenever the workflow has them.
 REMOTE_EXPECTED = {

@@ -6,7 +6,7 @@
 #    (workflow/profiles/default) and through the Slurm executor (workflow/profiles/slurm, unchanged but for
 #    keeping the Slurm logs of successful jobs and checking job status sooner);
 # 3. checks (tests/cluster/check_cluster_run.py) that every non-local job ran as a Slurm job, and that the
-#    results equal those of the local run apart from isolator.pipeline.VOLATILE (times, provenance);
+#    results equal those of the local run apart from isolator.compare.VOLATILE (times, provenance);
 # 4. tears the cluster down, also on failure or interruption.
 # Each Snakemake run has a hard timeout (ISOLATOR_CLUSTER_RUN_TIMEOUT seconds, default 1080). The scratch
 # directory is removed on success and kept on failure (its path is printed).

@@ -13,17 +13,6 @@ except ConfigError as _err:
     sys.exit(1)
 
 
-# Stage rule files, included by the Snakefile in this order (report last).
-STAGE_RULE_FILES = [
-    str(p)
-    for p in sorted(Path(workflow.basedir, "workflow", "rules").glob("*.smk"))
-    if p.name not in {"common.smk", "claims.smk", "report.smk"}
-] + [
-    str(Path(workflow.basedir, "workflow", "rules", name))
-    for name in ("claims.smk", "report.smk")
-    if Path(workflow.basedir, "workflow", "rules", name).exists()
-]
-
 # The software environment of every rule: `make reproduce` builds it as the hashed .venv from
 # environment.lock; with `--use-conda` Snakemake builds the same pins from this file instead.
 CONDA_ENV = str(Path(workflow.basedir, "workflow", "envs", "isolator.yaml"))
@@ -55,6 +44,20 @@ def local_rule_names(rules):
     names = set(LOCAL_RULES)
     names.update(r.name for r in rules if any(str(o).startswith(LOCAL_OUTPUT_DIRS) for o in r.output))
     return sorted(names)
+
+
+# Figure rules: one papermill notebook per figure group (notebooks/<name>.ipynb, first code cell tagged
+# `parameters`), executed by workflow/scripts/run_notebook.py with the named kernel "isolator".
+#
+# Convention (every figure rule follows it):
+#   input:  notebook=<template>, plus one named input per data file the notebook reads;
+#   output: notebook=results/notebooks/<name>.ipynb, plus one named output per figure file;
+#   params: parameters=notebook_parameters()  -> every named input and output except `notebook`
+#           becomes a papermill parameter OF THE SAME NAME, so the template's `parameters` cell must
+#           define exactly those names (extra constant parameters: notebook_parameters(dpi=150)).
+#   Then register the executed notebook in NOTEBOOKS (the report renders it) and the figure files
+#   in FINAL_TARGETS.
+# Cells tagged `hide-input` show only their outputs in the report; `remove-cell` drops a cell.
 
 
 def notebook_parameters(**extra):

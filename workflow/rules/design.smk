@@ -3,7 +3,7 @@
 # the merge picks the recommended layout (best worst-case conditioning subject to the stiffness balance)
 # and writes it as a config overlay, results/design/recommended.yaml. The paper's singularity and timing
 # stages then run again on that layout, with the same scripts, their geometry read from that file (the
-# input named `geometry`, see isolator.pipeline.job_section), under results/design/recommended/.
+# input named `geometry`, see isolator.stages.common.job_section), under results/design/recommended/.
 #
 # design.smk is included before singularity.smk and timing.smk (alphabetical), so it reads the config
 # sections itself rather than their rule files' variables.

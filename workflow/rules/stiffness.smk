@@ -26,3 +26,29 @@ rule stiffness:
 FINAL_TARGETS.extend(["results/stiffness/sizing.csv", "results/stiffness/ratio_curve.csv"])
 VERDICT_FILES.append("results/stiffness/verdicts.json")
 BENCHMARKS.append("logs/benchmarks/stiffness/stiffness.tsv")
+
+
+rule fig06:
+    input:
+        notebook="notebooks/fig06_stiffness.ipynb",
+        ratio_curve="results/stiffness/ratio_curve.csv",
+        sizing="results/stiffness/sizing.csv",
+    output:
+        notebook="results/notebooks/fig06_stiffness.ipynb",
+        out_png=report("results/figures/fig06.png", caption="../report/captions/fig06.rst", category="Figures", subcategory="Fig. 6"),
+        out_svg="results/figures/fig06.svg",
+    log:
+        "logs/figures/fig06.log",
+    benchmark:
+        "logs/benchmarks/figures/fig06.tsv"
+    params:
+        parameters=notebook_parameters(),
+    conda:
+        CONDA_ENV
+    script:
+        "../scripts/run_notebook.py"
+
+
+NOTEBOOKS.append("results/notebooks/fig06_stiffness.ipynb")
+FINAL_TARGETS.extend(["results/figures/fig06.png", "results/figures/fig06.svg"])
+BENCHMARKS.append("logs/benchmarks/figures/fig06.tsv")

@@ -1,7 +1,7 @@
 # Stage: timing and robustness of the FK solvers over random poses (Sec. 4.4, claim F4), sharded by chunk.
 # Chunk i samples its own poses with SeedSequence(workspace.seed).spawn(n_chunks)[i]; the merge writes the
 # study table, the summary, the pairwise speed ratios, the paper's test case timed with the same harness,
-# and the F4 verdict. Timing columns (time_*) are volatile (isolator.pipeline.VOLATILE).
+# and the F4 verdict. Timing columns (time_*) are volatile (isolator.compare.VOLATILE).
 
 TIMING_CHUNKS = list(range(config["timing"]["n_chunks"]))
 

@@ -2,8 +2,8 @@
 
 from collections import Counter
 
-from isolator.claims import build_ledger, load_registry, write_ledger
-from isolator.pipeline import job_logger
+from isolator.io import job_logger
+from isolator.ledger import build_ledger, load_registry, write_ledger
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "claims")

@@ -4,10 +4,9 @@ the side-by-side comparison with the paper's layout and the conditioning maps of
 import pandas as pd
 import yaml
 
-from isolator.claims import atomic_write_text
 from isolator.design import conditioning_map, layout_comparison, recommend_layout, recommended_config, workspace_sample
 from isolator.geometry import layout_family, load_geometry, paper_family_parameters
-from isolator.pipeline import job_logger, write_csv
+from isolator.io import atomic_write_text, job_logger, write_csv
 from isolator.stiffness import outrigger_stiffness
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

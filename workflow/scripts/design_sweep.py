@@ -1,7 +1,7 @@
 """Snakemake entry point of one design_study shard: every (alpha, beta) layout at one outrigger angle."""
 
 from isolator.design import design_grid, sweep_layouts, workspace_sample
-from isolator.pipeline import job_logger, write_csv
+from isolator.io import job_logger, write_csv
 from isolator.stiffness import outrigger_stiffness
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

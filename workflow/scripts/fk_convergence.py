@@ -2,8 +2,8 @@
 
 from pathlib import Path
 
-from isolator.claims import load_registry, write_verdicts
-from isolator.pipeline import job_logger, write_csv
+from isolator.io import job_logger, write_csv
+from isolator.ledger import load_registry, write_verdicts
 from isolator.solvers import convergence_study
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

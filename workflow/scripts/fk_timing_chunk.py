@@ -1,6 +1,7 @@
 """Snakemake entry point of one fk_timing shard: sample poses, solve and time every solver (claim F4)."""
 
-from isolator.pipeline import job_logger, job_section, write_csv, write_json
+from isolator.io import job_logger, write_csv, write_json
+from isolator.stages.common import job_section
 from isolator.timing_study import run_chunk
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

@@ -2,8 +2,9 @@
 
 import pandas as pd
 
-from isolator.claims import atomic_write_text, load_registry, write_verdicts
-from isolator.pipeline import job_logger, job_section, write_csv
+from isolator.io import atomic_write_text, job_logger, write_csv
+from isolator.ledger import load_registry, write_verdicts
+from isolator.stages.common import job_section
 from isolator.timing_study import f4_verdict, pair_ratios, paper_case_timing, summarize
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

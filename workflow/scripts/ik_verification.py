@@ -1,7 +1,7 @@
 """Snakemake entry point of the IK verification stage (Sec. 4.3, Eqs. 17, 20, 21, 27, 46)."""
 
-from isolator.claims import load_registry, write_verdicts
-from isolator.pipeline import job_logger, write_json
+from isolator.io import job_logger, write_json
+from isolator.ledger import load_registry, write_verdicts
 from isolator.reproduce import ik_stage
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

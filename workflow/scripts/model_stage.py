@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from isolator.claims import atomic_write_text, load_registry, write_verdicts
 from isolator.geometry import load_geometry
+from isolator.io import atomic_write_text, job_logger, write_csv
+from isolator.ledger import load_registry, write_verdicts
 from isolator.model import (
     READINGS,
     X_ORDER,
@@ -22,7 +23,6 @@ from isolator.model import (
     quadratic_system,
     structure_comparison,
 )
-from isolator.pipeline import job_logger, write_csv
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "model")

@@ -2,7 +2,7 @@
 
 import os
 
-from isolator.pipeline import job_logger
+from isolator.io import job_logger
 from isolator.report import write_report
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

@@ -3,7 +3,7 @@ and the numeric check of det J_x^q = 2^13 det J_line."""
 
 import pandas as pd
 
-from isolator.pipeline import job_logger, job_section, write_csv, write_json
+from isolator.io import job_logger, write_csv, write_json
 from isolator.singularity import (
     conditioning_table,
     exact_geometry,
@@ -12,6 +12,7 @@ from isolator.singularity import (
     numeric_geometries,
     relation_check,
 )
+from isolator.stages.common import job_section
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "singularity_conditioning")

@@ -1,7 +1,8 @@
 """Snakemake entry point: distances from the nominal pose to the singular set versus orientation (Y3)."""
 
-from isolator.pipeline import job_logger, job_section, write_csv
+from isolator.io import job_logger, write_csv
 from isolator.singularity import margins_table, numeric_geometries
+from isolator.stages.common import job_section
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "singularity_margins")

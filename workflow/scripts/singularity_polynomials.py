@@ -3,9 +3,9 @@
 import json
 from pathlib import Path
 
-from isolator.claims import atomic_write_text
-from isolator.pipeline import job_logger, job_section, write_csv, write_json
+from isolator.io import atomic_write_text, job_logger, write_csv, write_json
 from isolator.singularity import polynomial_stage
+from isolator.stages.common import job_section
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "singularity_polynomials")

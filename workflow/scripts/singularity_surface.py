@@ -4,8 +4,9 @@ import json
 
 import numpy as np
 
-from isolator.pipeline import job_logger, job_section
+from isolator.io import job_logger
 from isolator.singularity import numeric_geometries, sample_surface
+from isolator.stages.common import job_section
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], f"singularity_surface_{sm.wildcards.sing_case}")

@@ -2,7 +2,7 @@
 
 import pandas as pd
 
-from isolator.pipeline import job_logger, write_csv
+from isolator.io import job_logger, write_csv
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "singularity_tables")

@@ -4,8 +4,8 @@ import json
 
 import pandas as pd
 
-from isolator.claims import load_registry, write_verdicts
-from isolator.pipeline import job_logger
+from isolator.io import job_logger
+from isolator.ledger import load_registry, write_verdicts
 from isolator.singularity import singularity_verdicts
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

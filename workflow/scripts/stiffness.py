@@ -1,7 +1,7 @@
 """Snakemake entry point of the stiffness stage (Sec. 4.1, Eqs. 41-45; Fig. 6 data)."""
 
-from isolator.claims import load_registry, write_verdicts
-from isolator.pipeline import job_logger, write_csv
+from isolator.io import job_logger, write_csv
+from isolator.ledger import load_registry, write_verdicts
 from isolator.reproduce import stiffness_stage
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

@@ -1,5 +1,4 @@
-"""Helpers shared by the Snakemake scripts: logging to the job's log file, atomic writers, and the
-comparison of two runs' results (``VOLATILE``: what may differ between two correct runs)."""
+"""The comparison of two runs' results (``VOLATILE``: what may differ between two correct runs)."""
 
 from __future__ import annotations
 
@@ -7,30 +6,15 @@ import csv
 import fnmatch
 import io
 import json
-import logging
 import os
 import re
-import socket
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
-from .claims import atomic_write_text, to_jsonable
-
-__all__ = [
-    "ALL",
-    "VOLATILE",
-    "compare_results",
-    "job_section",
-    "job_logger",
-    "project_root",
-    "volatile_fields",
-    "write_csv",
-    "write_json",
-]
+__all__ = ["ALL", "VOLATILE", "compare_results", "volatile_fields"]
 
 #: Marks a file as volatile as a whole: two correct runs need only both have it.
 ALL = "*whole file*"
@@ -91,92 +75,6 @@ VOLATILE: dict[str, str | frozenset[str]] = {
     "results/figures/timing.*": ALL,
     "results/bench/*": ALL,
 }
-
-
-def job_section(job: Any, section: str) -> dict[str, Any]:
-    """A config section of a Snakemake job, overlaid by the job's geometry file if it has one.
-
-    Stages that run on a layout produced by another stage (the design study's
-    ``results/design/recommended.yaml``) name that file as the input ``geometry``; the stage
-    scripts then read ``geometry:`` (and e.g. ``workspace:``) from it instead of the run's config.
-    Keys of the file's section override those of ``job.params[section]``.
-
-    Parameters
-    ----------
-    job : snakemake.script.Snakemake
-        The ``snakemake`` object of a script.
-    section : str
-        ``"geometry"`` or another top-level config key the job has as a param.
-
-    Returns
-    -------
-    dict
-
-    Raises
-    ------
-    isolator.config.ConfigError
-        The geometry file cannot be read or does not validate (one line naming the file).
-    """
-    from .config import ConfigError, read_yaml, validate_config
-
-    base = dict(getattr(job.params, section, {}) or {})
-    path = dict(job.input.items()).get("geometry")
-    if path is None:
-        return base
-    data = read_yaml(path)
-    if not isinstance(data, dict) or "geometry" not in data:
-        raise ConfigError(f"{path}: a geometry file must hold a geometry: section")
-    overlay = data.get(section)
-    if overlay is None:
-        return base
-    if section == "geometry":
-        checked = {"geometry": dict(overlay)}
-        try:
-            validate_config(checked)
-        except ConfigError as exc:
-            raise ConfigError(f"{path}: {exc}") from None
-        return checked["geometry"]
-    base.update(overlay)
-    return base
-
-
-def project_root() -> Path:
-    """The repository root (the folder holding the Snakefile)."""
-    return Path(__file__).resolve().parents[2]
-
-
-def job_logger(log_path: str | os.PathLike[str] | None, name: str) -> logging.Logger:
-    """A logger writing to the Snakemake job's log file (and stderr).
-
-    Its first line names the host and, inside a Slurm job, the Slurm job id (``SLURM_JOB_ID``), so
-    that a job's log shows where it ran (the cluster test checks it).
-    """
-    logger = logging.getLogger(f"isolator.{name}")
-    logger.setLevel(logging.INFO)
-    logger.handlers.clear()
-    fmt = logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s")
-    if log_path:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        fh = logging.FileHandler(log_path, mode="w", encoding="utf-8")
-        fh.setFormatter(fmt)
-        logger.addHandler(fh)
-    sh = logging.StreamHandler()
-    sh.setFormatter(fmt)
-    logger.addHandler(sh)
-    slurm_job = os.environ.get("SLURM_JOB_ID")
-    where = f"in Slurm job {slurm_job}" if slurm_job else "outside Slurm"
-    logger.info("running on host %s %s", socket.gethostname(), where)
-    return logger
-
-
-def write_csv(path: str | os.PathLike[str], df: pd.DataFrame) -> None:
-    """Write a DataFrame as CSV atomically, full float precision (``repr``), no index."""
-    atomic_write_text(path, df.to_csv(index=False, lineterminator="\n", float_format="%.17g"))
-
-
-def write_json(path: str | os.PathLike[str], obj: Any) -> None:
-    """Write JSON (numpy-aware, sorted keys) atomically."""
-    atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, sort_keys=True) + "\n")
 
 
 def volatile_fields(relpath: str, volatile: Mapping[str, str | Iterable[str]] = VOLATILE) -> str | frozenset[str]:

@@ -10,16 +10,15 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
+
+from .io import atomic_write_text, to_jsonable
 
 __all__ = [
     "VERDICTS",
@@ -32,8 +31,6 @@ __all__ = [
     "write_ledger",
     "max_abs_error",
     "verdict_within",
-    "to_jsonable",
-    "atomic_write_text",
     "paper_value",
     "half_unit_last_digit",
     "PrintedComparison",
@@ -51,41 +48,6 @@ LEDGER_COLUMNS = (
     "verdict",
     "evidence",
 )
-
-
-def to_jsonable(value: Any) -> Any:
-    """Convert numpy scalars/arrays (and nested containers of them) to plain JSON types."""
-    if isinstance(value, Mapping):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, (np.bool_,)):
-        return bool(value)
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (np.floating, float)):
-        v = float(value)
-        return v if math.isfinite(v) else str(v)
-    return value
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename (never half-written)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the file ordinary permissions
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 @dataclass(frozen=True)

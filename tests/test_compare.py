@@ -1,4 +1,4 @@
-"""isolator.pipeline.compare_results: what two runs may and may not differ in (VOLATILE)."""
+"""isolator.compare.compare_results: what two runs may and may not differ in (VOLATILE)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from isolator.pipeline import ALL, VOLATILE, compare_results, volatile_fields
+from isolator.compare import ALL, VOLATILE, compare_results, volatile_fields
 
 
 def _run(root: Path, files: dict[str, str | bytes]) -> Path:

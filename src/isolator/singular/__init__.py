@@ -1,0 +1,1 @@
+"""Singularity analysis: exact determinant polynomials, loci, sampled surfaces and margins."""
