@@ -4,6 +4,12 @@ from __future__ import annotations
 
 import copy
 import math
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
 
 import pytest
 import yaml
@@ -113,3 +119,81 @@ def test_snakemake_stops_before_any_job(workflow_copy):
     assert "Traceback" not in proc.stderr + proc.stdout
     assert marker.read_text() == "previous result\n"
     assert not (workflow_copy / "logs").exists()
+
+
+def test_snakemake_rejects_a_degenerate_layout_before_any_job(workflow_copy):
+    """Six coincident platform joints: one config line naming the joints, no traceback, no job."""
+    cfg = with_change("geometry.variant", "custom")
+    cfg["geometry"]["joints"] = {
+        "a": [[1.0, 2.0, -5.0]] * 6,
+        "b": [
+            [188.4, -108.8, 5.0],
+            [188.4, 108.8, 5.0],
+            [0.0, 217.5, 5.0],
+            [-188.4, 108.8, 5.0],
+            [-188.4, -108.8, 5.0],
+            [0.0, -217.5, 5.0],
+        ],
+    }
+    (workflow_copy / "degenerate.yaml").write_text(yaml.safe_dump(cfg))
+    proc = run_snakemake(workflow_copy, "--configfile", "degenerate.yaml")
+    assert proc.returncode != 0
+    errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("config error:")]
+    assert len(errors) == 1 and "geometry.joints.a: the platform joints a1-a6 lie in one point" in errors[0]
+    assert "Traceback" not in proc.stderr + proc.stdout
+    assert not (workflow_copy / "logs").exists()
+
+
+def _build_wheel(out: Path) -> Path:
+    """``pip wheel --no-deps --no-build-isolation`` of a copy of the package sources (the checkout gets no
+    build/ directory), offline: the build backend (setuptools >= 77, wheel) is pinned in environment.lock
+    through the ``[test]`` extra."""
+    src = out / "src-copy"
+    shutil.copytree(ROOT / "src", src / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(ROOT / name, src / name)
+    cmd = [
+        sys.executable,
+        "-m",
+        "pip",
+        "wheel",
+        "--no-deps",
+        "--no-build-isolation",
+        "--no-index",
+        "--quiet",
+        "--disable-pip-version-check",
+        str(src),
+        "-w",
+        str(out),
+    ]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=out)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (wheel,) = out.glob("isolator-*.whl")
+    return wheel
+
+
+def test_wheel_ships_the_schema_and_validates_outside_the_checkout(tmp_path):
+    wheel = _build_wheel(tmp_path)
+    with zipfile.ZipFile(wheel) as zf:
+        names = zf.namelist()
+        assert "isolator/schemas/config.schema.yaml" in names
+        assert not any(n.startswith("workflow/") for n in names)
+        zf.extractall(tmp_path / "site")
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    (work / "config.yaml").write_text((ROOT / "config" / "config.yaml").read_text(encoding="utf-8"))
+    (work / "bad.yaml").write_text(yaml.safe_dump(with_change("geometry.colour", "red")))
+    code = (
+        "import isolator, isolator.config as c\n"
+        "print(isolator.__file__); print(c.SCHEMA_PATH)\n"
+        "cfg = c.load_config('config.yaml'); print(cfg['geometry']['variant'], cfg['fk']['tolerance'])\n"
+        "try:\n    c.load_config('bad.yaml')\nexcept c.ConfigError as e:\n    print('rejected:', e)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=work, env=env)
+    assert proc.returncode == 0, proc.stderr
+    module, schema, loaded, rejected = proc.stdout.splitlines()
+    site = str((tmp_path / "site").resolve())
+    assert module.startswith(site) and schema.startswith(site) and not schema.startswith(str(ROOT))
+    assert loaded == "paper_table 0.0001"
+    assert rejected.startswith("rejected: geometry: unknown key(s) 'colour'")

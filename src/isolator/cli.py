@@ -11,15 +11,15 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
-from .config import ConfigError, read_yaml, validate_config
-from .design import SINGULAR_INVERSE_CONDITION, conditioning
+from .checks import check_array
+from .fk.methods import METHODS
 from .geometry import Geometry, load_geometry
 from .io import to_jsonable
-from .kinematics import leg_lengths
+from .kinematics import SINGULAR_INVERSE_CONDITION, conditioning, leg_lengths
 from .quaternion import dual_quaternion_from_pose, euler_from_rotation, rotation_from_euler
 from .stiffness import cartesian_stiffness, outrigger_stiffness
 
@@ -37,39 +37,46 @@ class CLIError(Exception):
     """A user error: printed as one line, exit status 2."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (``isolator: error: ...``), exit status 2."""
+
+    def error(self, message: str) -> NoReturn:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog.split()[0]} --help)\n")
+
+
 def _geometry_from(args: argparse.Namespace) -> Geometry:
-    if getattr(args, "geometry", None) is None:
-        return load_geometry("paper_table")
-    name = args.geometry
-    if name in ("paper_table", "paper_formula"):
-        return load_geometry(name)
+    """``--geometry``: whatever :func:`isolator.geometry.load_geometry` accepts (variant name or YAML file)."""
+    spec = getattr(args, "geometry", None)
     try:
-        data = read_yaml(name)
-    except ConfigError as exc:
+        return load_geometry("paper_table" if spec is None else spec)
+    except ValueError as exc:  # includes ConfigError and degenerate layouts
         raise CLIError(f"--geometry: {exc}") from None
-    if not isinstance(data, dict):
-        raise CLIError(f"--geometry: {name!r} must hold a mapping")
-    cfg = {"geometry": data["geometry"]} if "geometry" in data else {"geometry": data}
+
+
+def _finite(values: Sequence[float], name: str, positive: bool = False, unit: str = "") -> np.ndarray:
     try:
-        validate_config(cfg)
-        return load_geometry(cfg["geometry"])
-    except (ConfigError, ValueError) as exc:
-        raise CLIError(f"--geometry {name}: {exc}") from None
+        return check_array(values, name, (len(values),), positive=positive, unit=unit)
+    except ValueError as exc:
+        raise CLIError(str(exc)) from None
 
 
-def _finite(values: Sequence[float], name: str) -> np.ndarray:
-    arr = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise CLIError(f"{name}: values must be finite numbers")
-    return arr
+def _positive(value: float, name: str, unit: str = "") -> float:
+    if not (np.isfinite(value) and value > 0):
+        where = f" in {unit}" if unit else ""
+        raise CLIError(f"{name} must be a positive finite number{where}; got {value}")
+    return float(value)
+
+
+def _angles(ang: np.ndarray, name: str) -> None:
+    if np.any(np.abs(ang) > 180):
+        raise CLIError(f"{name}: Euler angles are in degrees and must lie in [-180, 180]")
 
 
 def _cmd_ik(args: argparse.Namespace) -> dict[str, Any]:
     pose = _finite(args.pose, "--pose")
-    g = _geometry_from(args)
     P, ang = pose[:3], pose[3:]
-    if np.any(np.abs(ang) > 180):
-        raise CLIError("--pose: Euler angles are in degrees and must lie in [-180, 180]")
+    _angles(ang, "--pose")
+    g = _geometry_from(args)
     R = rotation_from_euler(ang, degrees=True)
     return {
         "geometry": g.name,
@@ -84,14 +91,16 @@ def _cmd_ik(args: argparse.Namespace) -> dict[str, Any]:
 def _cmd_fk(args: argparse.Namespace) -> dict[str, Any]:
     from . import forward_kinematics
 
-    lengths = _finite(args.lengths, "--lengths")
-    if np.any(lengths <= 0):
-        raise CLIError("--lengths: leg lengths must be positive (mm)")
-    g = _geometry_from(args)
+    lengths = _finite(args.lengths, "--lengths", positive=True, unit="mm")
+    _positive(args.tol, "--tol")
+    if args.max_iter < 1:
+        raise CLIError(f"--max-iter must be a positive number of iterations; got {args.max_iter}")
     x0 = None
     if args.guess is not None:
         guess = _finite(args.guess, "--guess")
+        _angles(guess[3:], "--guess")
         x0 = dual_quaternion_from_pose(guess[:3], rotation_from_euler(guess[3:], degrees=True))
+    g = _geometry_from(args)
     try:
         res = forward_kinematics(g, lengths, x0=x0, method=args.method, tol=args.tol, max_iter=args.max_iter)
     except ValueError as exc:
@@ -115,6 +124,8 @@ def _cmd_fk(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _cmd_check(args: argparse.Namespace) -> dict[str, Any]:
+    _positive(args.k_s, "--k-s", "N/mm")
+    _positive(args.k_m, "--k-m", "N/mm")
     g = _geometry_from(args)
     P, R = g.nominal_position, np.eye(3)
     k_d = outrigger_stiffness(args.k_s, args.k_m)
@@ -134,7 +145,7 @@ def _cmd_check(args: argparse.Namespace) -> dict[str, Any]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``isolator`` command."""
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="isolator",
         description="Kinematics of the 6-DOF isolator of Zheng et al. (2023): IK, FK and geometry checks. "
         "Positions in mm, Euler angles (Eq. 17) in degrees.",
@@ -147,23 +158,37 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument(
             "--geometry",
             metavar="FILE|NAME",
-            help="paper_table (default), paper_formula, or a YAML file with a geometry: section",
+            help="paper_table (default), paper_formula, or a YAML file: a config (overlay) with a geometry: "
+            "section, or a bare geometry mapping",
         )
         sp.add_argument("--json", action="store_true", help="print JSON instead of text")
 
-    ik = sub.add_parser("ik", help="leg lengths of a pose", epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ik = sub.add_parser(
+        "ik", help="leg lengths of a pose", epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ik.add_argument("--pose", nargs=6, type=float, required=True, metavar=("PX", "PY", "PZ", "ALPHA", "BETA", "GAMMA"))
     common(ik)
-    fk = sub.add_parser("fk", help="pose from six leg lengths", epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    fk = sub.add_parser(
+        "fk", help="pose from six leg lengths", epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     fk.add_argument("--lengths", nargs=6, type=float, required=True, metavar="L")
-    fk.add_argument("--method", default="newton_dq", help="newton_dq (default), newton_euler, broyden, broyden_paper, scipy_hybr, scipy_lm")
-    fk.add_argument("--guess", nargs=6, type=float, metavar=("PX", "PY", "PZ", "ALPHA", "BETA", "GAMMA"),
-                    help="initial pose; default the paper's initial guess of Sec. 4.3")
+    fk.add_argument("--method", default="newton_dq", choices=METHODS, help="FK method (default newton_dq)")
+    fk.add_argument(
+        "--guess",
+        nargs=6,
+        type=float,
+        metavar=("PX", "PY", "PZ", "ALPHA", "BETA", "GAMMA"),
+        help="initial pose; default the paper's initial guess of Sec. 4.3",
+    )
     fk.add_argument("--tol", type=float, default=1e-4, help="tolerance on max |f_i| (default 1e-4)")
     fk.add_argument("--max-iter", type=int, default=100, help="iteration limit (default 100)")
     common(fk)
-    ck = sub.add_parser("check", help="validate a geometry and report conditioning and stiffness at the nominal pose",
-                        epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ck = sub.add_parser(
+        "check",
+        help="validate a geometry and report conditioning and stiffness at the nominal pose",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ck.add_argument("--k-s", type=float, default=337.0, help="spring stiffness, N/mm (default 337)")
     ck.add_argument("--k-m", type=float, default=84.0, help="metal-rubber stiffness, N/mm (default 84)")
     common(ck)

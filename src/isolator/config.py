@@ -1,5 +1,5 @@
 """Configuration loading and validation against the package's JSON Schema, ``isolator/schemas/config.schema.yaml``
-(the workflow reads the same file through the link ``workflow/schemas/config.schema.yaml``).
+(package data: a built wheel validates a config outside the checkout; the workflow links to the same file).
 
 Errors are :class:`ConfigError` with a one-line message that names the offending key
 (dotted path) and what was expected. Defaults of the schema are filled in place.
@@ -103,6 +103,13 @@ def _semantic_checks(cfg: Mapping[str, Any]) -> None:
         raise ConfigError("geometry.joints: variant 'custom' needs joints {a: 6x3, b: 6x3} in mm")
     if g["variant"] != "custom" and "joints" in g:
         raise ConfigError(f"geometry.joints: only used with variant 'custom' (variant is {g['variant']!r})")
+    if g["variant"] == "custom":
+        from .geometry import check_joint_layout  # numpy only; the schema has checked the 6 x 3 shape
+
+        try:
+            check_joint_layout(g["joints"]["a"], g["joints"]["b"])
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
     known = {"paper_table", "paper_formula", "control"}
     if g["variant"] == "custom":
         known.add(g.get("name", "custom"))
@@ -116,12 +123,12 @@ def _semantic_checks(cfg: Mapping[str, Any]) -> None:
     for key in ("alpha_deg", "beta_deg"):
         rng = cfg["design"][key]
         if rng["start"] > rng["stop"] or (rng["num"] > 1 and rng["start"] == rng["stop"]):
-            raise ConfigError(f"design.{key}: start ({rng['start']}) must be smaller than stop ({rng['stop']}) when num > 1")
+            raise ConfigError(
+                f"design.{key}: start ({rng['start']}) must be smaller than stop ({rng['stop']}) when num > 1"
+            )
     sw = cfg["stiffness"]["theta_sweep_deg"]
     if sw["start"] >= sw["stop"]:
-        raise ConfigError(
-            f"stiffness.theta_sweep_deg: start ({sw['start']}) must be smaller than stop ({sw['stop']})"
-        )
+        raise ConfigError(f"stiffness.theta_sweep_deg: start ({sw['start']}) must be smaller than stop ({sw['stop']})")
 
 
 def validate_config(cfg: MutableMapping[str, Any], schema: Mapping[str, Any] | None = None) -> None:

@@ -13,18 +13,31 @@ Variants
     from :func:`joints_from_formula_exact`.
 ``custom``
     Joints given explicitly (``a`` and ``b``, each 6 x 3).
+
+Every :class:`Geometry` is checked on construction (:func:`check_joint_layout`): the six platform
+joints, and the six base joints, must neither coincide pairwise nor lie on one line (or in one
+point). :func:`load_geometry` is the one parser of geometry inputs (variant names, ``geometry:``
+mappings, config overlays and YAML files); it rejects unknown keys.
 """
 
 from __future__ import annotations
 
+import copy
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from functools import lru_cache
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy as sp
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+
+from .checks import check_array, check_keys
+
+if TYPE_CHECKING:  # pragma: no cover
+    import sympy as sp
 
 __all__ = [
     "Geometry",
@@ -36,6 +49,9 @@ __all__ = [
     "paper_table_joints_exact",
     "initial_leg_length_printed",
     "load_geometry",
+    "check_joint_layout",
+    "JOINT_TOLERANCE_MM",
+    "GEOMETRY_KEYS",
     "VARIANTS",
     "FAMILY_AXES_DEG",
     "layout_family",
@@ -63,18 +79,64 @@ PAPER_TABLE_B = (
 PAPER_DIMENSIONS: dict[str, float] = {"h": 100.0, "u": 77.0, "d": 225.0, "s": 9.0, "theta_deg": 34.0}
 
 VARIANTS = ("paper_table", "paper_formula", "custom")
+#: Keys of a ``geometry:`` mapping (the config section); any other key is an error.
+GEOMETRY_KEYS = ("variant", "name", "h", "u", "d", "s", "theta_deg", "joints")
+#: Two joints closer than this (mm) coincide; joints within it of one line are collinear.
+JOINT_TOLERANCE_MM = 1e-6
 
 # Unit directions of the six joints about the z axis, as used by the Sec. 2.2 formulas:
-# (x, y) multipliers of the radial distance.
-_DIRS_EXACT = (
-    (sp.Integer(0), sp.Integer(-1)),
-    (sp.sqrt(3) / 2, -sp.Rational(1, 2)),
-    (sp.sqrt(3) / 2, sp.Rational(1, 2)),
-    (sp.Integer(0), sp.Integer(1)),
-    (-sp.sqrt(3) / 2, sp.Rational(1, 2)),
-    (-sp.sqrt(3) / 2, -sp.Rational(1, 2)),
-)
-_DIRS = np.array([[float(x), float(y)] for x, y in _DIRS_EXACT])
+# (x, y) multipliers of the radial distance (-90, -30, 30, 90, 150, 210 degrees).
+_R3_2 = math.sqrt(3.0) / 2.0
+_DIRS = np.array([[0.0, -1.0], [_R3_2, -0.5], [_R3_2, 0.5], [0.0, 1.0], [-_R3_2, 0.5], [-_R3_2, -0.5]])
+
+
+def _dirs_exact() -> tuple[tuple[Any, Any], ...]:
+    """:data:`_DIRS` in exact sympy form (``sqrt(3)/2``, ``1/2``); sympy is imported on first use."""
+    import sympy as sp
+
+    r3, half = sp.sqrt(3) / 2, sp.Rational(1, 2)
+    zero, one = sp.Integer(0), sp.Integer(1)
+    return ((zero, -one), (r3, -half), (r3, half), (zero, one), (-r3, half), (-r3, -half))
+
+
+def check_joint_layout(a: ArrayLike, b: ArrayLike, allow_coincident: bool = False) -> None:
+    """Reject a degenerate joint layout before any computation.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (n, 3)
+        Platform and base joints, mm (finite).
+    allow_coincident : bool
+        Accept pairs of coincident joints (3-6, 6-3 and 3-3 layouts, as members of
+        :func:`layout_family` with a pair half-angle of 0 or 60 degrees); a set collapsed to a line or
+        a point is rejected regardless.
+
+    Raises
+    ------
+    ValueError
+        Not an ``(n, 3)`` array of finite numbers, or one line naming the joints:
+        ``geometry.joints.a: platform joints a1 and a4 coincide ...``,
+        ``... joints b1-b6 lie in one point`` or ``... joints a1-a6 lie on one line``. Tolerance
+        :data:`JOINT_TOLERANCE_MM`.
+    """
+    for label, side, value in (("a", "platform", a), ("b", "base", b)):
+        arr = check_array(value, f"geometry.joints.{label}", (None, 3), unit="mm")
+        n = arr.shape[0]
+        centred = arr - arr.mean(axis=0)
+        sv = np.linalg.svd(centred, compute_uv=False)
+        if sv[0] < JOINT_TOLERANCE_MM:
+            raise ValueError(f"geometry.joints.{label}: the {side} joints {label}1-{label}{n} lie in one point")
+        if not allow_coincident:
+            dist = np.linalg.norm(arr[:, None, :] - arr[None, :, :], axis=-1)
+            close = np.argwhere(np.triu(dist < JOINT_TOLERANCE_MM, k=1))
+            if close.size:
+                i, j = (int(v) for v in close[0])
+                raise ValueError(
+                    f"geometry.joints.{label}: {side} joints {label}{i + 1} and {label}{j + 1} coincide "
+                    f"({dist[i, j]:.3g} mm apart; tolerance {JOINT_TOLERANCE_MM:g} mm)"
+                )
+        if sv[1] < JOINT_TOLERANCE_MM:
+            raise ValueError(f"geometry.joints.{label}: the {side} joints {label}1-{label}{n} lie on one line")
 
 
 @dataclass(frozen=True)
@@ -91,6 +153,16 @@ class Geometry:
         Base joint centres in the static frame, mm.
     h, u, d, s, theta_deg : float
         Height, platform and base radii, joint offset (mm) and outrigger angle (degrees).
+    meta : dict
+        Free-form provenance (e.g. the :func:`layout_family` parameters); not compared.
+    allow_coincident : bool
+        Accept coincident joint pairs (see :func:`check_joint_layout`); set by :func:`layout_family`.
+
+    Raises
+    ------
+    ValueError
+        Joints not 6 x 3 or not finite, a degenerate layout (:func:`check_joint_layout`), or an invalid
+        dimension; one line naming it.
     """
 
     name: str
@@ -102,6 +174,7 @@ class Geometry:
     s: float = PAPER_DIMENSIONS["s"]
     theta_deg: float = PAPER_DIMENSIONS["theta_deg"]
     meta: dict[str, Any] = field(default_factory=dict, compare=False)
+    allow_coincident: bool = field(default=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         for label in ("a", "b"):
@@ -112,6 +185,7 @@ class Geometry:
                 raise ValueError(f"geometry joints '{label}' contain NaN or inf")
             arr.setflags(write=False)
             object.__setattr__(self, label, arr)
+        check_joint_layout(self.a, self.b, allow_coincident=bool(self.allow_coincident))
         for label in ("h", "u", "d", "s"):
             val = float(getattr(self, label))
             if not (math.isfinite(val) and val > 0):
@@ -204,19 +278,23 @@ def joints_from_formula_exact(
     ----------
     Zheng et al. (2023), Sec. 2.2.
     """
+    import sympy as sp
+
     del h
     if theta is None:
         theta = sp.Rational(34) * sp.pi / 180
     u, d, s = (sp.nsimplify(v) for v in (u, d, s))
     ra = u + s * sp.cos(theta)
     rb = d - s * sp.cos(theta)
-    a = sp.Matrix([[ra * cx, ra * cy, -s * sp.sin(theta)] for cx, cy in _DIRS_EXACT])
-    b = sp.Matrix([[rb * cx, rb * cy, s * sp.sin(theta)] for cx, cy in _DIRS_EXACT])
+    dirs = _dirs_exact()
+    a = sp.Matrix([[ra * cx, ra * cy, -s * sp.sin(theta)] for cx, cy in dirs])
+    b = sp.Matrix([[rb * cx, rb * cy, s * sp.sin(theta)] for cx, cy in dirs])
     return a, b
 
 
 def paper_table_joints_exact() -> tuple[sp.Matrix, sp.Matrix]:
     """The Sec. 4.1 joint table as exact Rationals (the printed decimals, mm)."""
+    import sympy as sp
 
     def conv(rows: tuple[tuple[float, ...], ...]) -> sp.Matrix:
         return sp.Matrix([[sp.Rational(str(v)) for v in row] for row in rows])
@@ -242,16 +320,23 @@ def initial_leg_length_printed(h: float, s: float, theta_deg: float) -> float:
     return h / math.cos(math.radians(theta_deg)) - 2.0 * s
 
 
-def load_geometry(name_or_mapping: str | Mapping[str, Any] | Geometry = "paper_table") -> Geometry:
-    """Build a :class:`Geometry` from a variant name or a ``geometry:`` config mapping.
+def load_geometry(spec: Geometry | str | os.PathLike[str] | Mapping[str, Any] = "paper_table") -> Geometry:
+    """Build a :class:`Geometry`: the one parser of every geometry input of the API, CLI and stages.
 
     Parameters
     ----------
-    name_or_mapping : str, mapping or Geometry
-        ``"paper_table"``, ``"paper_formula"``, or a mapping with key ``variant`` (one of
-        ``paper_table``, ``paper_formula``, ``custom``), optional dimensions ``h, u, d, s,
-        theta_deg`` (defaults: the paper's), and for ``custom`` a ``joints`` mapping with ``a`` and
-        ``b`` (6 x 3 each, mm).
+    spec : Geometry, str, path or mapping
+        * a :class:`Geometry` (returned as is);
+        * a variant name, ``"paper_table"`` or ``"paper_formula"`` (a ``str`` that is one of
+          :data:`VARIANTS` is always a variant, never a file);
+        * a ``geometry:`` mapping: keys :data:`GEOMETRY_KEYS` only: ``variant`` (default
+          ``paper_table``), ``name``, dimensions ``h, u, d, s, theta_deg`` (default the paper's), and
+          for ``custom`` ``joints: {a: 6x3, b: 6x3}`` (mm);
+        * a config overlay ``{geometry: {...}, <other config sections>}`` such as
+          ``results/design/recommended.yaml``: validated with :func:`isolator.config.validate_config`
+          and ITS ``geometry:`` loaded;
+        * a path (``str`` that is not a variant, or ``os.PathLike``) to a YAML file holding an overlay
+          or a bare ``geometry:`` mapping (read with :func:`isolator.config.read_yaml`, validated).
 
     Returns
     -------
@@ -260,28 +345,90 @@ def load_geometry(name_or_mapping: str | Mapping[str, Any] | Geometry = "paper_t
     Raises
     ------
     ValueError
-        Unknown variant, missing or malformed joints, or invalid dimensions.
+        One line: an unknown key (named), an unknown variant, a mapping of other config sections
+        without ``geometry:``, a missing file, missing or malformed joints, invalid dimensions, or a
+        degenerate layout (:func:`check_joint_layout`). Config errors are
+        :class:`isolator.config.ConfigError`, a ``ValueError``.
     """
-    if isinstance(name_or_mapping, Geometry):
-        return name_or_mapping
-    if isinstance(name_or_mapping, str):
-        cfg: dict[str, Any] = {"variant": name_or_mapping}
-    elif isinstance(name_or_mapping, Mapping):
-        cfg = dict(name_or_mapping)
-    else:
-        raise ValueError(
-            f"geometry must be a variant name or a mapping; got {type(name_or_mapping).__name__}"
+    if isinstance(spec, Geometry):
+        return spec
+    if isinstance(spec, str) and spec in VARIANTS:
+        return _from_mapping({"variant": spec})
+    if isinstance(spec, (str, os.PathLike)):
+        return _from_file(spec)
+    if isinstance(spec, Mapping):
+        if "geometry" in spec:
+            return _from_overlay(spec, "geometry overlay")
+        unknown = [k for k in spec if k not in GEOMETRY_KEYS]
+        if unknown and len(unknown) == len(spec) and set(unknown) <= set(_config_sections()):
+            raise ValueError(
+                f"geometry: a config overlay must hold a geometry: section; got only {', '.join(map(repr, unknown))}"
+            )
+        return _from_mapping(spec)
+    raise ValueError(
+        "geometry must be a Geometry, a variant name, a geometry mapping, a config overlay or a YAML path; "
+        f"got {type(spec).__name__}"
+    )
+
+
+@lru_cache(maxsize=1)
+def _config_sections() -> tuple[str, ...]:
+    """Top-level sections of the configuration (the schema's properties)."""
+    from .config import load_schema
+
+    return tuple(load_schema()["properties"])
+
+
+def _from_overlay(data: Mapping[str, Any], where: str) -> Geometry:
+    """The geometry of a config overlay (or a whole config), validated as a config."""
+    from .config import ConfigError, validate_config
+
+    check_keys(data, _config_sections(), where)
+    if not isinstance(data["geometry"], Mapping):
+        raise ConfigError(f"{where}: geometry: must be a mapping; got {type(data['geometry']).__name__}")
+    cfg = copy.deepcopy(dict(data))
+    validate_config(cfg)
+    return _from_mapping(cfg["geometry"])
+
+
+def _from_file(path: str | os.PathLike[str]) -> Geometry:
+    """A YAML file holding a config overlay or a bare ``geometry:`` mapping."""
+    from .config import ConfigError, read_yaml
+
+    if not Path(path).is_file():
+        raise ConfigError(
+            f"geometry {str(path)!r}: not a variant ({', '.join(v for v in VARIANTS if v != 'custom')}) "
+            "and cannot read it as a YAML file (no such file)"
         )
+    data = read_yaml(path)
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{path}: a geometry file must hold a mapping; got {type(data).__name__}")
+    overlay = data if "geometry" in data else {"geometry": data}
+    try:
+        return _from_overlay(overlay, str(path))
+    except ValueError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def _from_mapping(spec: Mapping[str, Any]) -> Geometry:
+    """A ``geometry:`` mapping (keys :data:`GEOMETRY_KEYS`)."""
+    cfg = dict(check_keys(spec, GEOMETRY_KEYS, "geometry"))
     variant = cfg.get("variant", "paper_table")
     if variant not in VARIANTS:
         raise ValueError(f"geometry variant must be one of {', '.join(VARIANTS)}; got {variant!r}")
-    dims = {k: float(cfg.get(k, v)) for k, v in PAPER_DIMENSIONS.items()}
-    for k, v in dims.items():
-        if not math.isfinite(v):
-            raise ValueError(f"geometry '{k}' must be finite; got {v}")
+    dims: dict[str, float] = {}
+    for k, v in PAPER_DIMENSIONS.items():
+        try:
+            dims[k] = float(cfg.get(k, v))
+        except (TypeError, ValueError):
+            raise ValueError(f"geometry '{k}' must be a number; got {cfg[k]!r}") from None
+        if not math.isfinite(dims[k]):
+            raise ValueError(f"geometry '{k}' must be finite; got {dims[k]}")
     if dims["u"] >= dims["d"]:
         raise ValueError(f"geometry 'u' ({dims['u']}) must be smaller than 'd' ({dims['d']})")
     label = str(cfg.get("name", variant))
+    if variant != "custom" and "joints" in cfg:
+        raise ValueError(f"geometry.joints: only used with variant 'custom' (variant is {variant!r})")
     if variant == "paper_table":
         return Geometry(label, np.array(PAPER_TABLE_A), np.array(PAPER_TABLE_B), **dims)
     if variant == "paper_formula":
@@ -290,6 +437,7 @@ def load_geometry(name_or_mapping: str | Mapping[str, Any] | Geometry = "paper_t
     joints = cfg.get("joints")
     if not isinstance(joints, Mapping) or "a" not in joints or "b" not in joints:
         raise ValueError("geometry variant 'custom' needs joints: {a: 6x3, b: 6x3} in mm")
+    check_keys(joints, ("a", "b"), "geometry.joints")
     try:
         a = np.array(joints["a"], dtype=float)
         b = np.array(joints["b"], dtype=float)
@@ -387,7 +535,9 @@ def layout_family(
       configuration and its relatives). Whether a member is exactly the cubic configuration
       (mutually orthogonal legs) also depends on ``h, u, d, s, theta``; this function does not
       impose it. ``alpha = 0`` makes the platform joints of a pair coincide (a 3-6 layout);
-      ``beta = 0`` likewise on the base.
+      ``beta = 0`` likewise on the base. Such members are built (``allow_coincident``: shared
+      joints are a real design, the sweep scores them), while a ``custom`` geometry given as input
+      with two coincident joints is rejected as a typing error.
     * ``alpha`` and ``beta`` are offsets from shared axes, so ``alpha = 60`` (or ``beta = 60``)
       makes joints of neighbouring pairs coincide.
 
@@ -426,6 +576,7 @@ def layout_family(
         np.array(b_rows),
         theta_deg=th,
         meta={"family": {"alpha_deg": al, "beta_deg": be}},
+        allow_coincident=True,
         **dims,
     )
 

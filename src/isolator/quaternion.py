@@ -1,15 +1,8 @@
 """Quaternion and dual-quaternion algebra in the paper's conventions.
 
-Conventions (Zheng et al. 2023, Sec. 3.1)
------------------------------------------
-* A quaternion is an array ``(..., 4)`` ordered **vector part first, scalar last**:
-  ``q = (q1, q2, q3, q0)`` for ``q = q1 i + q2 j + q3 k + q0``.
-* A dual quaternion ``u = q_r + eps q_d`` is an array ``(..., 8)`` ordered
-  ``x = (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)``.
-* A pose is ``(P, R)``: position ``P`` (mm, shape ``(..., 3)``) of the platform frame in the base
-  frame and rotation ``R`` (shape ``(..., 3, 3)``) mapping platform to base coordinates.
-* Euler angles ``(alpha, beta, gamma)`` build ``R`` by Eq. 17 (``R = Rz(gamma) Ry(beta) Rx(alpha)``),
-  **in radians** unless a function says otherwise.
+Quaternions are ``(..., 4)`` arrays, vector part first and scalar last; dual quaternions ``(..., 8)``
+arrays ``x = (q_r, q_d)``; Euler angles by Eq. 17 in radians unless a function says ``degrees``. These
+conventions are stated once, in ``docs/equations.md``.
 
 Sign convention of the dual part
 --------------------------------
@@ -62,8 +55,7 @@ def _as_dq(u: ArrayLike, name: str = "x") -> FloatArray:
     arr = np.asarray(u, dtype=float)
     if arr.shape[-1:] != (8,):
         raise ValueError(
-            f"{name} must have shape (..., 8) ordered (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0); "
-            f"got {arr.shape}"
+            f"{name} must have shape (..., 8) ordered (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0); got {arr.shape}"
         )
     return arr
 
@@ -441,9 +433,7 @@ def unit_dual_quaternion_residual(u: ArrayLike) -> FloatArray:
     Zheng et al. (2023), Eqs. 11 and 24.
     """
     u = _as_dq(u, "u")
-    return np.stack(
-        [np.sum(u[..., :4] ** 2, axis=-1) - 1.0, np.sum(u[..., :4] * u[..., 4:], axis=-1)], axis=-1
-    )
+    return np.stack([np.sum(u[..., :4] ** 2, axis=-1) - 1.0, np.sum(u[..., :4] * u[..., 4:], axis=-1)], axis=-1)
 
 
 def dual_quaternion_from_pose(P: ArrayLike, R: ArrayLike) -> FloatArray:

@@ -14,7 +14,7 @@ import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 
 from .geometry import Geometry, initial_leg_length_printed
-from .kinematics import leg_lengths, leg_vectors
+from .kinematics import leg_lengths, line_jacobian
 
 __all__ = [
     "outrigger_stiffness",
@@ -26,7 +26,6 @@ __all__ = [
     "static_deformation",
     "leg_range_geometric",
     "leg_range_printed_reading",
-    "line_jacobian",
     "cartesian_stiffness",
     "StiffnessSizing",
     "size_isolator",
@@ -164,34 +163,6 @@ def leg_range_printed_reading(l0: float, deformation: float, theta_deg: float) -
     return l0 - half, l0 + half
 
 
-def line_jacobian(geometry: Geometry, P: ArrayLike, R: ArrayLike, normalised: bool = True) -> NDArray:
-    r"""The 6 x 6 line-coordinate Jacobian of the legs at a pose.
-
-    Row ``i`` is :math:`(e_i^T, ((R a_i) \times e_i)^T)` with :math:`e_i` the unit leg direction
-    (``normalised=True``), or :math:`(l_i e_i, (R a_i)\times l_i e_i)` otherwise. It maps the
-    platform twist (velocity of the platform origin, angular velocity, both in the base frame) to
-    the leg rates :math:`\dot l_i` (normalised form).
-
-    Parameters
-    ----------
-    geometry : Geometry
-    P : array_like, shape (3,)
-        Position, mm.
-    R : array_like, shape (3, 3)
-        Rotation, platform to base.
-    normalised : bool
-
-    Returns
-    -------
-    ndarray, shape (6, 6)
-    """
-    v = leg_vectors(geometry, P, R)
-    if normalised:
-        v = v / np.linalg.norm(v, axis=-1, keepdims=True)
-    Ra = np.einsum("jk,ik->ij", np.asarray(R, dtype=float), geometry.a)
-    return np.concatenate([v, np.cross(Ra, v)], axis=-1)
-
-
 def cartesian_stiffness(geometry: Geometry, k_d: float | ArrayLike, P: ArrayLike, R: ArrayLike) -> NDArray:
     r"""Linearised Cartesian stiffness :math:`K = J^T \mathrm{diag}(k_d) J` (no preload terms).
 
@@ -207,7 +178,7 @@ def cartesian_stiffness(geometry: Geometry, k_d: float | ArrayLike, P: ArrayLike
     ndarray, shape (6, 6)
         In the order (x, y, z, rot_x, rot_y, rot_z): N/mm, N/rad and N mm/rad blocks.
     """
-    J = line_jacobian(geometry, P, R, normalised=True)
+    J = line_jacobian(geometry, P, R, rows="unit")
     k = np.broadcast_to(np.asarray(k_d, dtype=float), (6,))
     return J.T @ (k[:, None] * J)
 

@@ -2,11 +2,11 @@
 
 from isolator.io import job_logger, write_json
 from isolator.ledger import load_registry, write_verdicts
-from isolator.reproduce import ik_stage
+from isolator.stages import ik
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "ik_verification")
-record, verdicts = ik_stage(
+record, verdicts = ik.run(
     sm.params.geometry, sm.params.test_pose, sm.params.initial_guess, load_registry(sm.input.registry)
 )
 write_json(sm.output.test_pose, record)

@@ -2,11 +2,11 @@
 
 from isolator.io import job_logger, write_csv
 from isolator.ledger import load_registry, write_verdicts
-from isolator.reproduce import stiffness_stage
+from isolator.stages import stiffness
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "stiffness")
-sizing, curve, verdicts = stiffness_stage(sm.params.geometry, sm.params.stiffness, load_registry(sm.input.registry))
+sizing, curve, verdicts = stiffness.run(sm.params.geometry, sm.params.stiffness, load_registry(sm.input.registry))
 write_csv(sm.output.sizing, sizing)
 write_csv(sm.output.ratio_curve, curve)
 write_verdicts(sm.output.verdicts, verdicts)
