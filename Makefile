@@ -49,7 +49,7 @@ test: $(STAMP) chromium
 
 # >= 10 000 hypothesis examples of the FK fuzz properties (make test runs a small profile of them).
 fuzz: $(STAMP)
-	HYPOTHESIS_PROFILE=fuzz $(PY) -m pytest -q -p no:cacheprovider tests/test_fuzz.py
+	HYPOTHESIS_PROFILE=fuzz $(PY) -m pytest -q -p no:cacheprovider tests/fk/test_fuzz.py
 
 # Starts a single-node Slurm on loopback (installs slurm + munge from Debian if needed), runs the quick
 # workflow through the Slurm executor and locally, compares, and tears the cluster down, also on failure.
@@ -82,13 +82,14 @@ snakemake-report: $(STAMP)
 lock:
 	$(PYTHON) -m venv .tools
 	.tools/bin/python -m pip install --quiet --disable-pip-version-check uv
-	.tools/bin/uv pip compile pyproject.toml --generate-hashes --python-version 3.11.7 \
+	.tools/bin/uv pip compile pyproject.toml --all-extras --generate-hashes --python-version 3.11.7 \
 	    --output-file environment.lock --no-header --quiet
 	@echo "environment.lock regenerated; run make reproduce or make test to re-sync .venv"
 
 # Benchmarks (not tests): every bench/*.py writes results/bench/<name>.json and prints a table.
 bench: $(STAMP)
 	@mkdir -p results/bench
+	$(SNAKEMAKE) -q results/singularity/polynomials_paper_table.json  # the grid benchmark evaluates these
 	@set -e; for f in bench/*.py; do echo "== $$f"; $(PY) $$f; done
 
 clean:

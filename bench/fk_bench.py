@@ -1,8 +1,8 @@
 """Benchmark of the FK solvers: single-pose latency, batch throughput, scipy.optimize.root in the same run.
 
 Writes results/bench/fk_bench.json and prints a table. Run with ``make bench`` (or
-``.venv/bin/python bench/fk_bench.py [--quick]``). Times are of the lean compiled kernels of
-:mod:`isolator.timing` on precomputed inputs (``Q, C`` / ``a, b, l`` and the guess), measured with the
+``.venv/bin/python bench/fk_bench.py [--quick]``). Times are of the untraced compiled driver of
+:mod:`isolator.fk.compiled` (timed by :mod:`isolator.fk.timer`) on precomputed inputs (``Q, C`` / ``a, b, l`` and the guess), measured with the
 time-stamp counter inside the compiled loop; scipy is timed from Python around ``root(...)`` with
 the same residual and Jacobian (NumPy) it is given in the fk_convergence stage.
 """
@@ -21,10 +21,12 @@ import numpy as np
 import scipy
 from scipy.optimize import root
 
-from isolator import timing as T
+from isolator.fk import timer as T
+from isolator.fk.compiled import batch_inputs
+from isolator.fk.methods import COMPILED_METHODS, REGISTRY
 from isolator.geometry import load_geometry
 from isolator.kinematics import leg_lengths
-from isolator.model import jacobian, quadratic_system, residual
+from isolator.model.quadratic import jacobian, quadratic_system, residual
 from isolator.quaternion import rotation_from_euler
 from isolator.workspace import (
     chunk_rng,
@@ -54,12 +56,12 @@ def cpu_model() -> str:
 def problem(g, P, R, x0):
     L = leg_lengths(g, P, R)
     Q, _ = quadratic_system(g, L[0])
-    return (*T.lean_inputs(Q, g.a, g.b, L), x0)
+    return (*batch_inputs(Q, g.a, g.b, L), x0)
 
 
 def latency(method, prob, hz, n_rep=1):
     Q, Cs, a, b, L, x0 = prob
-    X0 = euler_guess_from_dual_quaternion(x0) if method == "newton_euler" else x0
+    X0 = euler_guess_from_dual_quaternion(x0) if REGISTRY[method].unknowns == "euler" else x0
     if n_rep > 1:
         Cs, L, X0 = (np.repeat(v, n_rep, axis=0) for v in (Cs, L, X0))
     r = T.run_method(method, Q, Cs, a, b, L, X0, 1e-4, 100, warmup=1, repeats=1)
@@ -70,7 +72,7 @@ def latency(method, prob, hz, n_rep=1):
 
 def throughput(method, prob, reps=3):
     Q, Cs, a, b, L, x0 = prob
-    X0 = euler_guess_from_dual_quaternion(x0) if method == "newton_euler" else x0
+    X0 = euler_guess_from_dual_quaternion(x0) if REGISTRY[method].unknowns == "euler" else x0
     T.run_method(method, Q, Cs[:16], a, b, L[:16], X0[:16], 1e-4, 100, timed=False)
     best = np.inf
     for _ in range(reps):
@@ -116,7 +118,7 @@ def main() -> int:
     sc_case, sc_case_conv = scipy_latency(g, Pc, Rc, paper_guesses(1), max(50, n_scipy // 5))
     sc_samp, sc_samp_conv = scipy_latency(g, s.P, s.R, x0, n_scipy)
     rows = []
-    for m in T.LEAN_METHODS:
+    for m in COMPILED_METHODS:
         lc, itc, cc, nc = latency(m, case, hz, n_rep=n_lat)
         ls, its, cs, ns = latency(m, sub, hz)
         thr = throughput(m, sample)

@@ -13,9 +13,10 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .fk.reference import forward_kinematics
+    from .fk.result import FKResult, TerminationCondition
     from .geometry import Geometry, load_geometry
     from .kinematics import leg_lengths
-    from .solvers import FKResult, TerminationCondition, forward_kinematics
 
 __all__ = ["Geometry", "load_geometry", "leg_lengths", "forward_kinematics", "FKResult", "TerminationCondition"]
 __version__ = "0.1.0"
@@ -24,9 +25,9 @@ _WHERE = {
     "Geometry": "geometry",
     "load_geometry": "geometry",
     "leg_lengths": "kinematics",
-    "forward_kinematics": "solvers",
-    "FKResult": "solvers",
-    "TerminationCondition": "solvers",
+    "forward_kinematics": "fk.reference",
+    "FKResult": "fk.result",
+    "TerminationCondition": "fk.result",
 }
 
 

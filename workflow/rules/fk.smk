@@ -1,6 +1,8 @@
 # Stage: forward-kinematics convergence of Sec. 4.3-4.4 (Eqs. 32-40) and Figs. 9-11.
 
-FK_METHODS = ["broyden_paper", "broyden", "newton_dq", "newton_euler", "scipy_hybr", "scipy_lm"]
+from isolator.fk.methods import METHODS  # the registry of the FK methods (stdlib only: no heavy import)
+
+FK_METHODS = list(METHODS)
 
 
 rule fk_convergence:
@@ -34,12 +36,7 @@ rule fk_convergence:
 rule fig09_11:
     input:
         notebook="notebooks/fig09_11_convergence.ipynb",
-        trace_broyden_paper="results/fk/trace_broyden_paper.csv",
-        trace_broyden="results/fk/trace_broyden.csv",
-        trace_newton_dq="results/fk/trace_newton_dq.csv",
-        trace_newton_euler="results/fk/trace_newton_euler.csv",
-        trace_scipy_hybr="results/fk/trace_scipy_hybr.csv",
-        trace_scipy_lm="results/fk/trace_scipy_lm.csv",
+        **{f"trace_{m}": f"results/fk/trace_{m}.csv" for m in FK_METHODS},
         convergence="results/fk/convergence.csv",
     output:
         notebook="results/notebooks/fig09_11_convergence.ipynb",

@@ -4,27 +4,19 @@ from pathlib import Path
 
 from isolator.io import job_logger, write_csv
 from isolator.ledger import load_registry, write_verdicts
-from isolator.solvers import convergence_study
+from isolator.stages import fk_convergence
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "fk_convergence")
-methods = tuple(sm.params.methods)
-out = convergence_study(
-    sm.params.geometry,
-    sm.params.test_pose,
-    sm.params.initial_guess,
-    float(sm.params.tolerance),
-    int(sm.params.max_iter),
-    load_registry(sm.input.registry),
-    methods=methods,
-    artefact_dir=str(Path(sm.output.convergence).parent),
-)
+p = sm.params
+out = fk_convergence.run(
+    p.geometry, p.test_pose, p.initial_guess, p.tolerance, p.max_iter, load_registry(sm.input.registry),
+    methods=tuple(p.methods), artefact_dir=str(Path(sm.output.convergence).parent),
+)  # fmt: skip
 for path in sm.output.traces:
-    method = Path(path).stem.removeprefix("trace_")
-    write_csv(path, out["traces"][method])
-write_csv(sm.output.convergence, out["convergence"])
-write_csv(sm.output.operations, out["operations"])
-write_csv(sm.output.eq40_checks, out["eq40_checks"])
+    write_csv(path, out["traces"][Path(path).stem.removeprefix("trace_")])
+for key in ("convergence", "operations", "eq40_checks"):
+    write_csv(getattr(sm.output, key), out[key])
 write_verdicts(sm.output.verdicts, out["verdicts"])
 for row in out["convergence"].itertuples():
     log.info(

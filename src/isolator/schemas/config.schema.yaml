@@ -148,7 +148,7 @@ properties:
         uniqueItems: true
         items: {enum: [newton_dq, broyden, broyden_paper, newton_euler]}
         default: [newton_dq, broyden, broyden_paper, newton_euler]
-        description: solvers with a lean compiled kernel (isolator.timing.LEAN_METHODS)
+        description: solvers with a lean compiled kernel (isolator.fk.methods.COMPILED_METHODS)
       perturbations:
         type: array
         uniqueItems: true

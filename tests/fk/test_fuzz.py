@@ -1,4 +1,4 @@
-"""Fuzzing of forward kinematics: any leg-length vector and initial guess, inside or outside the range.
+"""Fuzzing of forward kinematics (isolator.fk.reference.forward_kinematics): any leg-length vector and initial guess, inside or outside the range.
 
 Every result with ``converged = True`` reproduces its legs by IK to the stated tolerance; no result
 contains NaN; no exception escapes but the documented ``ValueError`` for malformed input.
@@ -13,8 +13,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from isolator import forward_kinematics, leg_lengths, load_geometry
+from isolator.fk.methods import COMPILED_METHODS
+from isolator.fk.result import TerminationCondition
 from isolator.quaternion import dual_quaternion_from_pose, rotation_from_euler
-from isolator.solvers import TerminationCondition
 
 GEOMETRY = load_geometry("paper_table")
 LEG_TOL = TerminationCondition().leg_tol
@@ -26,7 +27,7 @@ guess = st.tuples(
     st.floats(60, 140),
     st.lists(st.floats(-25, 25), min_size=3, max_size=3),
 )
-methods = st.sampled_from(["newton_dq", "newton_euler", "broyden", "broyden_paper"])
+methods = st.sampled_from(COMPILED_METHODS)
 
 
 def check_result(res, lengths):
@@ -69,7 +70,7 @@ def test_malformed_input_raises_value_error_naming_it(lengths, x0, match):
 
 @pytest.mark.parametrize("lengths", [[50.0] * 6, [160.0] * 5 + [400.0]])
 def test_unrealisable_lengths_end_unconverged(lengths):
-    for method in ("newton_dq", "newton_euler", "broyden", "broyden_paper", "scipy_hybr"):
+    for method in (*COMPILED_METHODS, "scipy_hybr"):
         res = forward_kinematics(GEOMETRY, lengths, method=method)
         assert res.converged is False and res.message
         assert np.all(np.isfinite(res.P))

@@ -1,4 +1,4 @@
-"""Tests of the forward-kinematics solvers (isolator.solvers, isolator.kernels)."""
+"""Tests of the NumPy reference of forward kinematics (isolator.fk.reference, isolator.fk.euler, isolator.fk.result)."""
 
 from __future__ import annotations
 
@@ -7,19 +7,15 @@ import pytest
 import sympy as sp
 
 from isolator import FKResult, TerminationCondition, forward_kinematics
+from isolator.fk import methods as M
+from isolator.fk.euler import euler_leg_jacobian, euler_leg_residual
+from isolator.fk.methods import METHODS
+from isolator.fk.reference import NewtonDQ, drive, paper_initial_guess, pose_errors
 from isolator.geometry import load_geometry
 from isolator.kinematics import leg_lengths
-from isolator.model import jacobian, quadratic_system, residual
+from isolator.model.quadratic import jacobian, quadratic_system, residual
 from isolator.quaternion import dual_quaternion_from_pose, rotation_from_euler
-from isolator.solvers import (
-    KERNEL_METHODS,
-    METHODS,
-    eq40_consistency,
-    euler_leg_jacobian,
-    euler_leg_residual,
-    paper_initial_guess,
-    pose_errors,
-)
+from isolator.stages.fk_convergence import eq40_consistency
 
 G = load_geometry("paper_table")
 TEST_P = np.array([5.0, 15.0, 100.0])
@@ -69,22 +65,6 @@ def test_ik_fk_round_trip(method):
         dp, dr = pose_errors(res.P, res.R, P, R)
         assert dp <= 4 * bound * (1 + np.linalg.norm(P)) and dr <= np.degrees(4 * bound)
         np.testing.assert_allclose(leg_lengths(G, res.P, res.R), lengths, rtol=0, atol=1e-2)
-
-
-@pytest.mark.parametrize("method", KERNEL_METHODS)
-def test_kernels_match_reference(method):
-    R, lengths = _case(TEST_P, TEST_EULER)
-    cases = [(lengths, paper_initial_guess())]
-    P, eul, _, l2, x2 = POSES[0]
-    cases.append((l2, x2 + 1e-2 * np.arange(8)))
-    for lens, x0 in cases:
-        ref = forward_kinematics(G, lens, x0, method=method, backend="numpy")
-        com = forward_kinematics(G, lens, x0, method=method, backend="numba")
-        assert ref.iterations == com.iterations and ref.status == com.status
-        a, b = ref.native_iterates, com.native_iterates
-        rel = np.linalg.norm(a - b, axis=1) / np.linalg.norm(a, axis=1)
-        assert rel.max() <= 1e-12
-        np.testing.assert_allclose(com.residual_history, ref.residual_history, rtol=1e-12, atol=0)
 
 
 def test_paper_case_outcomes():
@@ -171,17 +151,18 @@ def test_non_convergence_reported(method):
 
 def test_singular_matrix_reported():
     """An exactly singular Jacobian ends the run with status 'singular' in both backends, no exception."""
-    from isolator import kernels
-    from isolator.solvers import _drive, _NewtonDQ
+    from isolator.fk.compiled import solve_traced
 
     R, lengths = _case(TEST_P, TEST_EULER)
     _, C = quadratic_system(G, lengths)
     Q0 = np.zeros((8, 8, 8))
     x0 = paper_initial_guess()
-    x, k, hist, its, status, _ = _drive(_NewtonDQ(Q0), lambda z: residual(Q0, C, z), x0, TerminationCondition())
-    assert status == kernels.STATUS_SINGULAR and k == 0 and np.array_equal(x, x0)
-    out = kernels.newton_dq_kernel(Q0, C, x0, 1e-4, 10, 1e6)
-    assert out[4] == kernels.STATUS_SINGULAR and out[1] == 0
+    x, k, hist, its, status, _ = drive(NewtonDQ(Q0), lambda z: residual(Q0, C, z), x0, TerminationCondition())
+    assert status == M.STATUS_SINGULAR and k == 0 and np.array_equal(x, x0)
+    for method in ("newton_dq", "broyden", "broyden_paper"):
+        it, st, its_c, hist_c = solve_traced(method, Q0, C, G.a, G.b, lengths, x0, 1e-4, 10, 1e6)
+        assert st == M.STATUS_SINGULAR and it == 0 and np.array_equal(its_c[0], x0), method
+        assert hist_c[0] == pytest.approx(np.max(np.abs(C)), rel=0, abs=0)
 
 
 def test_input_validation():
@@ -206,3 +187,46 @@ def test_input_validation():
         forward_kinematics(G, lengths, backend="cuda")
     with pytest.raises(ValueError, match="leg_tol"):
         TerminationCondition(leg_tol=-1.0)
+    with pytest.raises(ValueError, match="bogus"):
+        forward_kinematics(G, lengths, bogus=1)
+    with pytest.raises(ValueError, match="restart_after"):
+        forward_kinematics(G, lengths, method="newton_dq", restart_after=2)  # an option of broyden only
+    with pytest.raises(ValueError, match="restart_after"):
+        forward_kinematics(G, lengths, method="broyden", restart_after=0)
+    with pytest.raises(ValueError, match="x0"):
+        forward_kinematics(G, lengths, np.r_[np.zeros(4), np.ones(4)])  # q_r = 0
+
+
+def test_every_error_is_one_line():
+    R, lengths = _case(TEST_P, TEST_EULER)
+    bad = [
+        {"lengths": lengths[:5]}, {"lengths": np.r_[lengths[:5], -1.0]}, {"x0": np.ones(7)},
+        {"method": "bisection"}, {"backend": "cuda"}, {"tol": -1.0}, {"max_iter": 1.5}, {"bogus": 1},
+    ]  # fmt: skip
+    for kw in bad:
+        args = {"lengths": lengths, **kw}
+        with pytest.raises(ValueError) as exc:
+            forward_kinematics(G, **args)
+        assert "\n" not in str(exc.value) and str(exc.value), kw
+
+
+def test_broyden_options_change_the_run():
+    """restart_after is passed through: 3 instead of 1 does not converge from the paper's guess (see Broyden)."""
+    R, lengths = _case(TEST_P, TEST_EULER)
+    r1 = forward_kinematics(G, lengths, method="broyden")
+    r3 = forward_kinematics(G, lengths, method="broyden", restart_after=3)
+    assert r1.converged and r1.iterations == 18 and r1.operations["restarts"] == 3
+    assert not r3.converged
+
+
+def test_pose_errors_batch_and_single():
+    rng = np.random.default_rng(4)
+    P = rng.normal(size=(5, 3))
+    R = np.stack([rotation_from_euler(rng.uniform(-30, 30, 3), degrees=True) for _ in range(5)])
+    Rr = rotation_from_euler([10.0, 0.0, 0.0], degrees=True)
+    dp, dr = pose_errors(P, R, np.zeros(3), Rr)
+    for i in range(5):
+        d1, r1 = pose_errors(P[i], R[i], np.zeros(3), Rr)
+        assert d1 == pytest.approx(np.linalg.norm(P[i]), rel=1e-15) and dp[i] == d1
+        c = np.clip((np.trace(Rr.T @ R[i]) - 1) / 2, -1, 1)
+        assert r1 == pytest.approx(np.degrees(np.arccos(c)), abs=1e-6) and dr[i] == r1

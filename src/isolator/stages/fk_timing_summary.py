@@ -1,19 +1,8 @@
-r"""The fk_timing stage: every lean FK solver on many random poses, timed on one compiled footing.
+r"""Summary statistics of the fk_timing stage and claim F4: per-method rates and quantiles, speed ratios.
 
-One chunk (:func:`run_chunk`) samples its poses (:mod:`isolator.workspace`), builds the initial
-guesses (the paper's fixed guess of Sec. 4.3 and the true pose perturbed by configured amounts),
-solves each pose with each solver through :func:`isolator.timing.time_solves` and records one row
-per (pose, solver, guess kind) with :data:`ROW_COLUMNS`. :func:`summarize` turns the merged rows into
-the per-solver figures, :func:`pair_ratios` into speed ratios with bootstrap intervals, and
-:func:`f4_verdict` decides claim F4.
-
-Conventions
------------
-Positions mm, angles degrees in the tables; times in nanoseconds per solve (median of the repeats of
-one pose). ``converged`` = the residual test ``max|f| <= f_tol`` passed **and** the decoded pose
-reproduces the six leg lengths within ``leg_tol`` (as :class:`isolator.solvers.TerminationCondition`).
-``other_pose`` = converged, but farther from the true pose than ``same_pose`` (another assembly mode
-or a pose the ill-conditioned equations cannot tell from the truth).
+:func:`summarize` turns the merged rows of :func:`isolator.stages.fk_timing.run` into the
+per-method figures, :func:`pair_ratios` into speed ratios with bootstrap intervals, and
+:func:`f4_verdict` decides claim F4. Times in nanoseconds per solve.
 
 References
 ----------
@@ -23,284 +12,23 @@ Zheng et al. (2023), Sec. 4.3-4.5, claims F1-F4.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 import pandas as pd
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from . import kernels as _k
-from . import timing as _t
-from .geometry import load_geometry
-from .kinematics import leg_lengths
-from .model import quadratic_system
-from .quaternion import pose_from_dual_quaternion, rotation_from_euler
-from .solvers import TerminationCondition
-from .workspace import (
-    chunk_rng,
-    euler_guess_from_dual_quaternion,
-    paper_guesses,
-    perturbed_guesses,
-    sample_poses,
-)
+from ..fk.methods import REGISTRY
 
 FloatArray = NDArray[np.float64]
 
-__all__ = [
-    "ROW_COLUMNS",
-    "SUMMARY_COLUMNS",
-    "RATIO_COLUMNS",
-    "PAPER_TIMES_MS",
-    "pose_errors_batch",
-    "solve_and_time",
-    "run_chunk",
-    "paper_case_timing",
-    "summarize",
-    "pair_ratios",
-    "f4_verdict",
-]
-
-ROW_COLUMNS = (
-    "chunk", "pose", "guess", "method", "converged", "other_pose", "status", "iterations",
-    "final_residual", "position_error_mm", "orientation_error_deg", "leg_error_mm", "cond_dq",
-    "cond_line", "time_ns",
-)  # fmt: skip
+__all__ = ["SUMMARY_COLUMNS", "RATIO_COLUMNS", "PAPER_TIMES_MS", "summarize", "pair_ratios", "f4_verdict"]
 
 #: The paper's times (Sec. 4.3-4.4), ms: F1 (enhanced Broyden), F2 (rotation matrix), F3 (DQ Newton).
-PAPER_TIMES_MS = {"broyden_paper": 0.004, "newton_euler": 0.0312, "newton_dq": 0.0156}
-_PAPER_ITERATIONS = {"broyden_paper": 19, "newton_euler": 7, "newton_dq": 10}
-_CLAIM_OF = {"broyden_paper": "F1", "newton_euler": "F2", "newton_dq": "F3"}
-
-
-def pose_errors_batch(P: ArrayLike, R: ArrayLike, P_ref: ArrayLike, R_ref: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """Position error ``|P - P_ref|`` (mm) and rotation angle of ``R_ref^T R`` (degrees), pose by pose (n,)."""
-    P, R = np.asarray(P, dtype=float), np.asarray(R, dtype=float)
-    P_ref, R_ref = np.asarray(P_ref, dtype=float), np.asarray(R_ref, dtype=float)
-    dp = np.linalg.norm(P - P_ref, axis=-1)
-    M = np.einsum("...ji,...jk->...ik", R_ref, R)
-    c = (np.trace(M, axis1=-2, axis2=-1) - 1.0) / 2.0
-    w = np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], -1)
-    return dp, np.degrees(np.arctan2(np.linalg.norm(w, axis=-1) / 2.0, c))
-
-
-def _decode(method: str, out: FloatArray) -> tuple[FloatArray, FloatArray]:
-    with np.errstate(all="ignore"):
-        if method == "newton_euler":
-            return out[:, :3].copy(), rotation_from_euler(out[:, 3:])
-        return pose_from_dual_quaternion(out)
-
-
-def solve_and_time(
-    geometry: Any,
-    lengths: FloatArray,
-    guesses: FloatArray,
-    P_true: FloatArray,
-    R_true: FloatArray,
-    method: str,
-    condition: TerminationCondition,
-    *,
-    warmup: int,
-    repeats: int,
-    tick_hz: float,
-    same_pose: Mapping[str, float],
-) -> dict[str, FloatArray]:
-    """Time one lean solver on poses (guesses as dual quaternions) and assess what it returns.
-
-    Returns a dict of the per-row columns of :data:`ROW_COLUMNS` from ``converged`` to ``time_ns``
-    (without the condition numbers).
-    """
-    g = load_geometry(geometry)
-    Q, _ = quadratic_system(g, lengths[0])
-    Qc, Cs, a, b, L = _t.lean_inputs(Q, g.a, g.b, lengths)
-    X0 = euler_guess_from_dual_quaternion(guesses) if method == "newton_euler" else np.ascontiguousarray(guesses)
-    r = _t.run_method(
-        method, Qc, Cs, a, b, L, X0, condition.f_tol, condition.max_iter, condition.x_max,
-        warmup=warmup, repeats=repeats,
-    )  # fmt: skip
-    P, R = _decode(method, r["x"])
-    with np.errstate(all="ignore"):
-        leg_err = np.max(np.abs(leg_lengths(g, P, R) - lengths), axis=1)
-        dp, dr = pose_errors_batch(P, R, P_true, R_true)
-    leg_err = np.where(np.isfinite(leg_err), leg_err, np.inf)
-    conv = (r["status"] == _k.STATUS_CONVERGED) & (leg_err <= condition.leg_tol)
-    other = conv & ((dp > float(same_pose["position_mm"])) | (dr > float(same_pose["orientation_deg"])))
-    return {
-        "converged": conv,
-        "other_pose": other,
-        "status": np.array(_k.STATUS_NAMES, dtype=object)[r["status"]],
-        "iterations": r["iterations"],
-        "final_residual": r["residual"],
-        "position_error_mm": dp,
-        "orientation_error_deg": dr,
-        "leg_error_mm": leg_err,
-        "time_ns": r["ticks"] / tick_hz * 1e9,
-    }
-
-
-def run_chunk(
-    chunk: int,
-    n_chunks: int,
-    geometry_cfg: Any,
-    workspace_cfg: Mapping[str, Any],
-    timing_cfg: Mapping[str, Any],
-    tolerance: float,
-    max_iter: int,
-    initial_guess: Mapping[str, Any],
-    progress: bool = True,
-) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """One shard of the fk_timing stage: sample, solve, time; one row per (pose, solver, guess kind).
-
-    Parameters
-    ----------
-    chunk, n_chunks : int
-        This shard and the number of shards; the generator is
-        ``SeedSequence(workspace.seed).spawn(n_chunks)[chunk]`` (:func:`isolator.workspace.chunk_rng`).
-    geometry_cfg : mapping or str
-        ``geometry:`` config.
-    workspace_cfg : mapping
-        ``position_box``, ``orientation_bound_deg``, ``leg_range_mm``, ``seed``.
-    timing_cfg : mapping
-        ``poses_per_chunk``, ``methods``, ``perturbations`` (list of ``{name, position_mm,
-        orientation_deg}``), ``warmup``, ``repeats``, ``same_pose``.
-    tolerance, max_iter : float, int
-        ``fk.tolerance`` (eps on ``max|f|``) and ``fk.max_iter``.
-    initial_guess : mapping
-        The paper's guess ``{P, euler_deg}`` (Sec. 4.3).
-    progress : bool
-        Show a tqdm bar (stderr).
-
-    Returns
-    -------
-    rows : DataFrame
-        :data:`ROW_COLUMNS`; pose indices are global (``chunk * poses_per_chunk + i``).
-    info : dict
-        ``tick_hz``, ``timer_overhead_ns``, ``n_drawn``, ``acceptance``.
-    """
-    from tqdm import tqdm
-
-    g = load_geometry(geometry_cfg)
-    n = int(timing_cfg["poses_per_chunk"])
-    rng = chunk_rng(int(workspace_cfg["seed"]), int(chunk), int(n_chunks))
-    sample = sample_poses(
-        g, n, rng, workspace_cfg["position_box"], float(workspace_cfg["orientation_bound_deg"]),
-        tuple(workspace_cfg["leg_range_mm"]),
-    )  # fmt: skip
-    guesses: dict[str, FloatArray] = {"paper": paper_guesses(n, initial_guess["P"], initial_guess["euler_deg"])}
-    for pert in timing_cfg["perturbations"]:
-        guesses[str(pert["name"])] = perturbed_guesses(
-            sample.P, sample.R, rng, float(pert["position_mm"]), float(pert["orientation_deg"])
-        )[0]
-    cond = TerminationCondition(f_tol=float(tolerance), max_iter=int(max_iter))
-    methods = list(timing_cfg["methods"])
-    _t.warm_up(methods)
-    tick_hz = _t.tick_frequency_hz()
-    overhead_ns = float(_t.timer_overhead_ticks(10_000)) / tick_hz * 1e9
-    n_sub = max(1, min(int(timing_cfg.get("sub_batches", 10)), n))
-    edges = np.linspace(0, n, n_sub + 1).astype(int)
-    parts: dict[tuple[str, str], list[dict[str, FloatArray]]] = {(gk, m): [] for gk in guesses for m in methods}
-    bar = tqdm(total=n_sub * len(guesses) * len(methods), desc=f"fk_timing chunk {chunk}", disable=not progress)
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):  # interleave solvers over the chunk's run time
-        for gk, X in guesses.items():
-            for m in methods:
-                parts[(gk, m)].append(
-                    solve_and_time(
-                        g, sample.lengths[lo:hi], X[lo:hi], sample.P[lo:hi], sample.R[lo:hi], m, cond,
-                        warmup=int(timing_cfg["warmup"]), repeats=int(timing_cfg["repeats"]), tick_hz=tick_hz,
-                        same_pose=timing_cfg["same_pose"],
-                    )
-                )  # fmt: skip
-                bar.update(1)
-    bar.close()
-    frames = []
-    pose = int(chunk) * n + np.arange(n)
-    for (gk, m), pieces in parts.items():
-        cols = {k: np.concatenate([p[k] for p in pieces]) for k in pieces[0]}
-        frames.append(
-            pd.DataFrame(
-                {
-                    "chunk": int(chunk),
-                    "pose": pose,
-                    "guess": gk,
-                    "method": m,
-                    **cols,
-                    "cond_dq": sample.cond_dq,
-                    "cond_line": sample.cond_line,
-                }
-            )  # fmt: skip
-        )
-    rows = pd.concat(frames, ignore_index=True)[list(ROW_COLUMNS)]
-    info = {
-        "tick_hz": tick_hz,
-        "timer_overhead_ns": overhead_ns,
-        "n_drawn": sample.n_drawn,
-        "acceptance": n / sample.n_drawn,
-    }
-    return rows, info
-
-
-def paper_case_timing(
-    geometry_cfg: Any,
-    test_pose: Mapping[str, Any],
-    initial_guess: Mapping[str, Any],
-    tolerance: float,
-    max_iter: int,
-    methods: Sequence[str],
-    repeats: int,
-    warmup: int = 1,
-) -> pd.DataFrame:
-    """The paper's single test case (Sec. 4.3) with the same harness: ``repeats`` timed solves per solver.
-
-    Each of the ``repeats`` solves is timed on its own after ``warmup`` untimed solves of the same
-    problem; the table gives the median and the 10th/90th percentiles.
-
-    Returns
-    -------
-    DataFrame
-        ``method, converged, status, iterations, final_residual, position_error_mm,
-        orientation_error_deg, time_median_ns, time_p10_ns, time_p90_ns, paper_time_ns, repeats``.
-    """
-    g = load_geometry(geometry_cfg)
-    P = np.asarray(test_pose["P"], dtype=float)[None]
-    R = rotation_from_euler(np.asarray(test_pose["euler_deg"], dtype=float), degrees=True)[None]
-    L = leg_lengths(g, P, R)
-    x0 = paper_guesses(1, initial_guess["P"], initial_guess["euler_deg"])
-    cond = TerminationCondition(f_tol=float(tolerance), max_iter=int(max_iter))
-    Q, _ = quadratic_system(g, L[0])
-    Qc, Cs, a, b, Ls = _t.lean_inputs(Q, g.a, g.b, L)
-    _t.warm_up(list(methods))
-    hz = _t.tick_frequency_hz()
-    rows = []
-    for m in methods:
-        X0 = euler_guess_from_dual_quaternion(x0) if m == "newton_euler" else x0
-        # repeats single-solve timings: the same pose `repeats` times, each timed on its own
-        reps = np.repeat(np.ascontiguousarray(X0), int(repeats), axis=0)
-        r = _t.run_method(
-            m, Qc, np.repeat(Cs, repeats, axis=0), a, b, np.repeat(Ls, repeats, axis=0), reps,
-            cond.f_tol, cond.max_iter, cond.x_max, warmup=int(warmup), repeats=1,
-        )  # fmt: skip
-        t_ns = r["ticks"] / hz * 1e9
-        Pd, Rd = _decode(m, r["x"][:1])
-        dp, dr = pose_errors_batch(Pd, Rd, P, R)
-        leg_err = float(np.max(np.abs(leg_lengths(g, Pd, Rd) - L)))
-        st = int(r["status"][0])
-        rows.append(
-            {
-                "method": m,
-                "converged": bool(st == _k.STATUS_CONVERGED and leg_err <= cond.leg_tol),
-                "status": _k.STATUS_NAMES[st],
-                "iterations": int(r["iterations"][0]),
-                "final_residual": float(r["residual"][0]),
-                "position_error_mm": float(dp[0]),
-                "orientation_error_deg": float(dr[0]),
-                "time_median_ns": float(np.median(t_ns)),
-                "time_p10_ns": float(np.percentile(t_ns, 10)),
-                "time_p90_ns": float(np.percentile(t_ns, 90)),
-                "paper_time_ns": PAPER_TIMES_MS.get(m, math.nan) * 1e6,
-                "repeats": int(repeats),
-            }
-        )
-    return pd.DataFrame(rows)
+PAPER_TIMES_MS = {m: v.paper_time_ms for m, v in REGISTRY.items() if v.paper_time_ms}
+_PAPER_ITERATIONS = {m: v.paper_iterations for m, v in REGISTRY.items() if v.paper_iterations}
+_CLAIM_OF = {m: v.claim for m, v in REGISTRY.items() if v.claim}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -489,7 +217,7 @@ def f4_verdict(
     ``broyden`` (ours, a converging Broyden) is reported beside it as the reading under which a
     Broyden method delivers a pose at all.
     """
-    from .ledger import Verdict, paper_value
+    from ..ledger import Verdict, paper_value
 
     pv = paper_value(registry, "F4")
     target = {"newton_euler": 1.0 + pv["speedup_vs_rotation_matrix_percent"] / 100.0,

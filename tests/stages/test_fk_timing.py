@@ -1,29 +1,22 @@
-"""The timing study: pose sampler, lean kernels vs the reference kernels, the timer, one chunk, the summary."""
+"""The fk_timing stage (isolator.stages.fk_timing, fk_timing_summary): its pose sampling, one chunk, the summary."""
 
 from __future__ import annotations
 
-import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
-from isolator import kernels as K
-from isolator import timing as T
 from isolator.kinematics import leg_lengths
-from isolator.model import quadratic_system
-from isolator.quaternion import pose_from_dual_quaternion, rotation_from_euler
-from isolator.timing_study import pair_ratios, run_chunk, summarize
-from isolator.workspace import (
-    chunk_rng,
-    euler_guess_from_dual_quaternion,
-    paper_guesses,
-    perturbed_guesses,
-    sample_poses,
-)
+from isolator.ledger import load_registry
+from isolator.quaternion import pose_from_dual_quaternion
+from isolator.stages.fk_timing import concat_chunk_tables, run, run_merge
+from isolator.stages.fk_timing_summary import pair_ratios, summarize
+from isolator.workspace import chunk_rng, perturbed_guesses, sample_poses
 
-from .conftest import run_snakemake
+from ..conftest import run_snakemake
 
 BOX = {"x": [-20, 20], "y": [-20, 20], "z": [90, 110]}
 WS = {"position_box": BOX, "orientation_bound_deg": 12, "leg_range_mm": [147.1, 172.9], "seed": 7}
@@ -33,6 +26,7 @@ TC = {
     "same_pose": {"position_mm": 0.1, "orientation_deg": 0.1}, "sub_batches": 2,
 }  # fmt: skip
 GUESS = {"P": [9, 4, 90], "euler_deg": [11.5, 17, -11.5]}
+ROOT_REGISTRY = Path(__file__).resolve().parents[2] / "config" / "claims.yaml"
 
 
 def test_sampler_seeded_and_inside_leg_range(paper_geometry):
@@ -66,55 +60,8 @@ def test_perturbed_guesses_at_the_stated_distance(paper_geometry):
     assert_allclose(P1, P0, atol=1e-9)
 
 
-@pytest.mark.parametrize("method", T.LEAN_METHODS)
-def test_lean_kernels_follow_the_reference_kernels(paper_geometry, method):
-    g = paper_geometry
-    s = sample_poses(g, 12, chunk_rng(5, 0, 1), BOX, 12)
-    P = np.vstack([[5.0, 15.0, 100.0], s.P])
-    R = np.concatenate([rotation_from_euler([8.0, -5.0, 10.0], degrees=True)[None], s.R])
-    L = leg_lengths(g, P, R)
-    x0 = np.vstack([paper_guesses(1), perturbed_guesses(s.P, s.R, np.random.default_rng(1), 5.0, 5.0)[0]])
-    Q, _ = quadratic_system(g, L[0])
-    Qc, Cs, a, b, Ls = T.lean_inputs(Q, g.a, g.b, L)
-    X0 = euler_guess_from_dual_quaternion(x0) if method == "newton_euler" else x0
-    lean = T.run_method(method, Qc, Cs, a, b, Ls, X0, 1e-4, 100, repeats=1)
-    batch = T.run_method(method, Qc, Cs, a, b, Ls, X0, 1e-4, 100, timed=False, n_blocks=3)
-    np.testing.assert_array_equal(batch["iterations"], lean["iterations"])
-    agree = 0
-    for p in range(len(L)):
-        if method == "newton_euler":
-            ref = K.newton_euler_kernel(a, b, Ls[p], X0[p], 1e-4, 100, 1e6)
-        elif method == "broyden":
-            ref = K.broyden_kernel(Qc, Cs[p], X0[p], 1e-4, 100, 1e6, 1, 1e-12)
-        else:
-            ref = getattr(K, f"{method}_kernel")(Qc, Cs[p], X0[p], 1e-4, 100, 1e6)
-        if ref[1] == lean["iterations"][p] and ref[4] == lean["status"][p]:
-            agree += 1
-            if ref[4] == K.STATUS_CONVERGED:
-                assert_allclose(lean["x"][p], ref[0], rtol=0, atol=1e-6 * max(1.0, np.abs(ref[0]).max()))
-    # rounding may flip a chaotic run; the paper's case and nearly all others follow exactly
-    assert agree >= len(L) - 1
-    assert lean["iterations"][0] == {"newton_dq": 9, "broyden": 18, "broyden_paper": 100, "newton_euler": 7}[method]
-
-
-def test_timer_measures_a_known_cost_within_a_loose_factor():
-    hz = T.tick_frequency_hz(0.02)
-    sink = np.zeros(1)
-    n = 2_000_000
-    T.time_spin(1000, 3, sink)  # compile
-    ticks = T.time_spin(n, 5, sink)
-    sink[0] += T.spin_kernel(1000, sink[0])  # warm the Python-level dispatch too (no compile/load in the wall time)
-    t0 = time.perf_counter()
-    for _ in range(5):
-        sink[0] += T.spin_kernel(n, sink[0])
-    wall = (time.perf_counter() - t0) / 5
-    measured = ticks / hz
-    assert 0.5 < measured / wall < 2.0, (measured, wall)
-    assert T.timer_overhead_ticks(1000) < 0.01 * hz * 1e-3  # an empty region costs far less than 10 us
-
-
 def test_summary_statistics_recomputed_from_rows():
-    rows, info = run_chunk(0, 2, "paper_table", WS, TC, 1e-4, 100, GUESS, progress=False)
+    rows, info = run(0, 2, "paper_table", WS, dict(TC, sub_batches=2), GUESS, 1e-4, 100, progress=False)
     assert len(rows) == 40 * 2 * 4 and info["acceptance"] > 0
     assert rows["time_ns"].gt(0).all()
     summ = summarize(rows, n_bins=2)
@@ -150,3 +97,34 @@ def test_one_chunk_of_the_quick_profile_end_to_end(workflow_copy):
     assert len(rows) == 100 * 2 * 4
     assert set(rows["guess"]) == {"paper", "perturbed"} and rows["pose"].min() == 100
     assert (workflow_copy / "logs" / "timing" / "fk_timing_chunk_1.log").exists()
+
+
+def test_merge_of_two_chunks(paper_geometry, tmp_path):
+    parts = [
+        run(i, 2, paper_geometry, WS, dict(TC, poses_per_chunk=10), GUESS, 1e-4, 100, progress=False)[0]
+        for i in range(2)
+    ]
+    texts = []
+    for i, p in enumerate(parts):
+        path = tmp_path / f"chunk_{i}.csv"
+        p.to_csv(path, index=False)
+        texts.append(path.read_text())
+    study = concat_chunk_tables(texts)
+    assert study.count("chunk,pose,") == 1 and study.splitlines()[0] == texts[0].splitlines()[0]
+    (tmp_path / "study.csv").write_text(study)
+    rows = pd.read_csv(tmp_path / "study.csv")
+    assert len(rows) == 2 * 10 * 2 * 4 and sorted(set(rows.pose)) == list(range(20))
+    cfg = dict(TC, condition_bins=2, bootstrap={"resamples": 10, "seed": 0, "level": 0.9}, paper_case_repeats=3)
+    registry = load_registry(ROOT_REGISTRY)
+    summary, ratios, case, verdict = run_merge(
+        rows, paper_geometry, cfg, 1e-4, 100, {"P": [5, 15, 100], "euler_deg": [8, -5, 10]}, GUESS, registry
+    )
+    assert verdict.id == "F4" and verdict.verdict == "not_reproduced"
+    assert list(case.method) == TC["methods"] and (case.repeats == 3).all()
+    assert dict(zip(case.method, case.iterations, strict=True)) == {
+        "newton_dq": 9,
+        "broyden": 18,
+        "broyden_paper": 100,
+        "newton_euler": 7,
+    }
+    assert set(summary.method) == set(TC["methods"]) and len(ratios) > 0
