@@ -9,7 +9,8 @@ import sys
 from pathlib import Path
 
 from isolator.io import write_json
-from isolator.singularity import bench_grid_eval, numeric_geometries
+from isolator.singular.surface import bench_grid_eval
+from isolator.stages.singularity import numeric_geometries
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "results/bench/singularity_bench.json")
 polys = json.loads(Path("results/singularity/polynomials_paper_table.json").read_text())["polynomials"]

@@ -19,10 +19,7 @@ from scipy.spatial.transform import Rotation
 from isolator import cli, forward_kinematics
 from isolator.config import ConfigError, load_schema, validate_config
 from isolator.design import (
-    SINGULAR_INVERSE_CONDITION,
     SWEEP_COLUMNS,
-    conditioning,
-    conditioning_batch,
     conditioning_map,
     design_grid,
     layout_comparison,
@@ -34,11 +31,12 @@ from isolator.design import (
     workspace_sample,
 )
 from isolator.geometry import FAMILY_AXES_DEG, layout_family, load_geometry, paper_family_parameters
-from isolator.kinematics import leg_lengths
+from isolator.kinematics import SINGULAR_INVERSE_CONDITION, conditioning, inverse_condition, leg_lengths, line_jacobian
 from isolator.quaternion import euler_from_rotation, rotation_from_euler
-from isolator.singularity import exact_geometry, geometry_spec
+from isolator.singular.exact import exact_geometry
 from isolator.stages.common import job_section
-from isolator.stiffness import cartesian_stiffness, line_jacobian, outrigger_stiffness, stiffness_ratios
+from isolator.stages.singularity import geometry_spec
+from isolator.stiffness import cartesian_stiffness, outrigger_stiffness, stiffness_ratios
 from isolator.workspace import perturbed_guesses, sample_poses
 
 from .conftest import ROOT
@@ -275,33 +273,33 @@ def test_design_grid_adds_the_paper_theta_once_and_sorts(default_cfg):
     assert 30.0 in a  # the paper member (30, 30) is on the default grid
 
 
-# ---- 1. conditioning_batch ---------------------------------------------------------------------
+# ---- 1. batched inverse condition (isolator.kinematics.inverse_condition) ---------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("layout", ["paper_table", (10.0, 50.0), (27.5, 5.0)])
-def test_conditioning_batch_equals_conditioning_pose_by_pose(layout, default_cfg):
+def test_inverse_condition_batch_equals_conditioning_pose_by_pose(layout, default_cfg):
     g = load_geometry(layout) if isinstance(layout, str) else layout_family(*DIMS, *layout)
     P, R = workspace_sample(default_cfg["workspace"], 6, 11)
     P = np.vstack([P, [0.0, 0.0, 100.0], [5.0, 15.0, 100.0]])
     R = np.concatenate([R, np.eye(3)[None], rotation_from_euler([8.0, -5.0, 10.0], degrees=True)[None]])
     ref = np.array([conditioning(g, p, r)["inverse_condition_number"] for p, r in zip(P, R, strict=True)])
-    # independent route: the single-pose line Jacobian of isolator.stiffness, scaled and decomposed here
+    # independent route: the single-pose unit-row line Jacobian, scaled and decomposed here
     scale = np.max(np.linalg.norm(g.a, axis=1))
     direct = []
     for p, r in zip(P, R, strict=True):
-        J = line_jacobian(g, p, r, normalised=True)
+        J = line_jacobian(g, p, r, "unit")
         J[:, 3:] /= scale
         sv = np.linalg.svd(J, compute_uv=False)
         direct.append(sv[-1] / sv[0])
     assert_allclose(ref, direct, rtol=1e-10, atol=1e-15)
-    got = conditioning_batch(g, P, R)
+    got = inverse_condition(g, P, R)[0]
     assert got.shape == (8,)
     assert_allclose(got, ref, rtol=1e-10, atol=1e-15)
     # any batch shape, and a single pose
     assert_allclose(
-        conditioning_batch(g, P.reshape(2, 4, 3), R.reshape(2, 4, 3, 3)), ref.reshape(2, 4), rtol=1e-10, atol=1e-15
+        inverse_condition(g, P.reshape(2, 4, 3), R.reshape(2, 4, 3, 3))[0], ref.reshape(2, 4), rtol=1e-10, atol=1e-15
     )
-    assert float(conditioning_batch(g, P[1], R[1])) == pytest.approx(ref[1], rel=1e-10, abs=1e-15)
+    assert float(inverse_condition(g, P[1], R[1])[0]) == pytest.approx(ref[1], rel=1e-10, abs=1e-15)
 
 
 # ---- 2. sweep_layouts -------------------------------------------------------------------------

@@ -1,8 +1,11 @@
-"""Design metrics for comparing joint layouts (issue 9).
+"""Design metrics for comparing joint layouts (issue 9): the layout sweep, the recommendation, conditioning maps.
 
-Poses are ``(P, R)``: platform origin ``P`` in the base frame (mm, shape (3,)) and rotation ``R``
-(platform to base, shape (3, 3), e.g. from Eq. 17 via
-:func:`isolator.quaternion.rotation_from_euler`). Stiffness in N/mm, lengths in mm.
+Poses are ``(P, R)``: platform origin ``P`` in the base frame (mm) and rotation ``R`` (platform to base,
+e.g. from Eq. 17 via :func:`isolator.quaternion.rotation_from_euler`); stiffness in N/mm, lengths in mm
+(``docs/equations.md``). Conditioning is that of the scaled line Jacobian and "singular" is THE test of
+:mod:`isolator.kinematics` (:data:`isolator.kinematics.SINGULAR_INVERSE_CONDITION`); the workspace sample is
+drawn by THE pose sampler, :func:`isolator.workspace.draw_poses`. The stage driver is
+:mod:`isolator.stages.design`.
 """
 
 from __future__ import annotations
@@ -17,15 +20,13 @@ import pandas as pd
 from numpy.typing import ArrayLike
 
 from .geometry import PAPER_DIMENSIONS, Geometry, layout_family, load_geometry, paper_family_parameters
-from .kinematics import leg_lengths
+from .kinematics import SINGULAR_INVERSE_CONDITION, conditioning, inverse_condition, leg_lengths
 from .quaternion import rotation_from_euler
 from .stiffness import cartesian_stiffness, stiffness_ratios
+from .workspace import draw_poses
 
 __all__ = [
-    "SINGULAR_INVERSE_CONDITION",
     "SWEEP_COLUMNS",
-    "conditioning",
-    "conditioning_batch",
     "conditioning_map",
     "design_grid",
     "layout_comparison",
@@ -36,48 +37,6 @@ __all__ = [
     "sweep_layouts",
     "workspace_sample",
 ]
-
-#: Below this inverse condition number of the normalised line Jacobian a pose counts as singular.
-SINGULAR_INVERSE_CONDITION = 1e-9
-
-
-def conditioning(geometry: Geometry, P: Any, R: Any) -> dict[str, float]:
-    r"""Distance-to-singularity measures of the normalised 6x6 line Jacobian at a pose.
-
-    Parameters
-    ----------
-    geometry : Geometry
-    P : array_like, shape (3,)
-        Platform position, mm.
-    R : array_like, shape (3, 3)
-        Rotation, platform to base.
-
-    Returns
-    -------
-    dict
-        ``inverse_condition_number`` (0 at a singularity, 1 at best) and
-        ``smallest_singular_value``.
-
-    Notes
-    -----
-    The Jacobian mixes mm and dimensionless rows; the moment rows are divided by the platform
-    radius :math:`r = \max_i |a_i|` so both blocks are of order one:
-
-    .. math:: J_n = [\, e_i^T,\; ((R a_i)\times e_i)^T / r \,], \qquad
-              \kappa^{-1} = \sigma_{\min}(J_n) / \sigma_{\max}(J_n)
-    """
-    sv = _normalised_singular_values(geometry, P, R)
-    return {"inverse_condition_number": float(sv[-1] / sv[0]), "smallest_singular_value": float(sv[-1])}
-
-
-def _normalised_singular_values(geometry: Geometry, P: ArrayLike, R: ArrayLike) -> np.ndarray:
-    """Singular values (descending, last axis) of the normalised line Jacobian of :func:`conditioning`, batched."""
-    from .singularity import line_jacobian_batch
-
-    J = line_jacobian_batch(geometry, P, R, normalised=True)
-    J[..., 3:] /= float(np.max(np.linalg.norm(geometry.a, axis=1)))
-    return np.linalg.svd(J, compute_uv=False)
-
 
 def _check_k_d(k_d: float | ArrayLike) -> np.ndarray:
     try:
@@ -123,8 +82,8 @@ def layout_metrics(
     -----
     .. math:: K = J^T \mathrm{diag}(k_d)\, J, \qquad r_{k1} = \frac{\sqrt3}{3}\cot\theta
 
-    with :math:`J` the normalised line Jacobian at :math:`P = (0, 0, h)`, :math:`R = I`
-    (no preload terms). The conditioning uses :func:`conditioning`.
+    with :math:`J` the unit-row line Jacobian at :math:`P = (0, 0, h)`, :math:`R = I`
+    (no preload terms). The conditioning uses :func:`isolator.kinematics.conditioning`.
 
     References
     ----------
@@ -223,38 +182,15 @@ def workspace_sample(workspace_cfg: Mapping[str, Any], n: int, seed: int) -> tup
 
     Notes
     -----
-    Every layout of the sweep is scored on the same poses; the leg lengths a layout needs to
-    reach them are reported instead of filtering (:func:`sweep_layouts`).
+    :func:`isolator.workspace.draw_poses` with Euler angles and the leg filter off: every layout of the
+    sweep is scored on the same poses; the leg lengths a layout needs to reach them are reported instead
+    of filtering (:func:`sweep_layouts`).
     """
     if isinstance(n, bool) or int(n) < 1:
         raise ValueError(f"design workspace_samples must be a positive integer; got {n!r}")
-    box = np.array([workspace_cfg["position_box"][k] for k in ("x", "y", "z")], dtype=float)
-    bound = float(workspace_cfg["orientation_bound_deg"])
     rng = np.random.default_rng(int(seed))
-    P = box[:, 0] + (box[:, 1] - box[:, 0]) * rng.random((int(n), 3))
-    E = bound * (2.0 * rng.random((int(n), 3)) - 1.0)
-    return P, rotation_from_euler(E, degrees=True)
-
-
-def conditioning_batch(geometry: Geometry, P: ArrayLike, R: ArrayLike) -> np.ndarray:
-    r"""Inverse condition numbers of the normalised line Jacobian over a batch of poses.
-
-    Parameters
-    ----------
-    geometry : Geometry
-    P : array_like, shape (..., 3)
-        Positions, mm.
-    R : array_like, shape (..., 3, 3)
-        Rotations, platform to base.
-
-    Returns
-    -------
-    ndarray, shape (...)
-        :math:`\kappa^{-1} = \sigma_{\min}(J_n)/\sigma_{\max}(J_n)`, as :func:`conditioning`
-        (moment rows divided by the platform radius :math:`\max_i |a_i|`).
-    """
-    sv = _normalised_singular_values(geometry, P, R)
-    return sv[..., -1] / sv[..., 0]
+    d = draw_poses(rng, int(n), workspace_cfg["position_box"], float(workspace_cfg["orientation_bound_deg"]))
+    return d.P, d.R
 
 
 def _pair_spacings(geometry: Geometry) -> tuple[float, float]:
@@ -333,7 +269,7 @@ def sweep_layouts(
 
     Notes
     -----
-    With :math:`J_n` the normalised line Jacobian (moment rows over the platform radius) and
+    With :math:`J_n` the scaled line Jacobian (moment columns over the platform radius) and
     :math:`J` the line Jacobian with unit leg directions at :math:`P = (0, 0, h)`, :math:`R = I`:
 
     .. math:: \kappa^{-1}_{\min} = \min_{poses} \sigma_{\min}(J_n)/\sigma_{\max}(J_n), \qquad
@@ -358,8 +294,8 @@ def sweep_layouts(
     for al in np.asarray(alphas, dtype=float):
         for be in np.asarray(betas, dtype=float):
             g = layout_family(theta_deg=float(theta_deg), alpha_deg=float(al), beta_deg=float(be), **dims)
-            inv = conditioning_batch(g, P, R)
-            inv_nom = float(conditioning_batch(g, g.nominal_position, np.eye(3)))
+            inv = inverse_condition(g, P, R)[0]
+            inv_nom = float(inverse_condition(g, g.nominal_position, np.eye(3))[0])
             K = np.diag(cartesian_stiffness(g, k_d, g.nominal_position, np.eye(3)))
             L = leg_lengths(g, P, R)
             w = g.nominal_position + g.a - g.b
@@ -474,7 +410,7 @@ def recommended_config(
 
 
 def conditioning_map(geometry: Geometry, position_half_mm: float, orientation_half_deg: float, resolution: int) -> pd.DataFrame:
-    r"""Inverse condition number of the normalised line Jacobian on two planes through the nominal pose.
+    r"""Inverse condition number of the scaled line Jacobian on two planes through the nominal pose.
 
     Parameters
     ----------
@@ -499,11 +435,11 @@ def conditioning_map(geometry: Geometry, position_half_mm: float, orientation_ha
     out = []
     U, V = np.meshgrid(np.linspace(-wp, wp, n), np.linspace(-wp, wp, n), indexing="ij")
     P = np.stack([U, V, np.full_like(U, float(geometry.h))], axis=-1)
-    inv = conditioning_batch(geometry, P, np.broadcast_to(np.eye(3), U.shape + (3, 3)))
+    inv = inverse_condition(geometry, P, np.broadcast_to(np.eye(3), U.shape + (3, 3)))[0]
     out.append(pd.DataFrame({"geometry": geometry.name, "plane": "position", "u": U.ravel(), "v": V.ravel(), "inverse_condition": inv.ravel()}))
     A, B = np.meshgrid(np.linspace(-wo, wo, n), np.linspace(-wo, wo, n), indexing="ij")
     R = rotation_from_euler(np.stack([A, B, np.zeros_like(A)], axis=-1), degrees=True)
-    inv = conditioning_batch(geometry, np.broadcast_to(geometry.nominal_position, A.shape + (3,)), R)
+    inv = inverse_condition(geometry, np.broadcast_to(geometry.nominal_position, A.shape + (3,)), R)[0]
     out.append(pd.DataFrame({"geometry": geometry.name, "plane": "orientation", "u": A.ravel(), "v": B.ravel(), "inverse_condition": inv.ravel()}))
     return pd.concat(out, ignore_index=True)
 

@@ -4,13 +4,13 @@ A pose is accepted when it lies in the configured position box and orientation b
 outrigger lengths (Eq. 46) lie in the operating range of Sec. 4.1 (147.1-172.9 mm by default):
 rejection sampling from the uniform distribution on the box x Euler-angle cube. At every accepted
 pose the condition number of the dual-quaternion Jacobian ``J(x)`` of Eq. 35 (what the solvers
-factor) and of the normalised line Jacobian (:func:`isolator.stiffness.line_jacobian`) are recorded.
+factor) and of the unit-row line Jacobian (:func:`isolator.kinematics.condition_number`) are recorded.
 
-Conventions
------------
-Positions in mm; Euler angles ``(alpha, beta, gamma)`` by Eq. 17, degrees in the outputs;
-dual quaternions ``x = (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)``, vector parts first,
-``q_d = P q_r / 2``.
+THE pose sampler is :func:`draw_poses`: positions uniform in a box, orientations uniform in a cube of
+Euler angles (Eq. 17) or of rotation vectors, with or without the leg-range filter. The timing study
+(:func:`sample_poses`), the design study (:func:`isolator.design.workspace_sample`) and the conditioning
+table of the singularity stage (:func:`isolator.singular.margins.conditioning_table`) all draw with it.
+Conventions (units, the order of ``x``, Euler angles) are in ``docs/equations.md``.
 
 References
 ----------
@@ -26,9 +26,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import check_choice
 from .geometry import Geometry, load_geometry
-from .kinematics import leg_lengths
-from .model import jacobian, quadratic_system
+from .kinematics import condition_number, leg_lengths
+from .model.quadratic import jacobian, quadratic_system
 from .quaternion import (
     dual_quaternion_from_pose,
     euler_from_rotation,
@@ -42,11 +43,14 @@ FloatArray = NDArray[np.float64]
 
 __all__ = [
     "DEFAULT_LEG_RANGE",
+    "ORIENTATIONS",
+    "PoseDraw",
     "PoseSample",
     "chunk_rng",
+    "draw_poses",
+    "quaternion_from_rotvec_deg",
     "sample_poses",
     "jacobian_condition",
-    "line_jacobian_condition",
     "paper_guesses",
     "perturbed_guesses",
     "euler_guess_from_dual_quaternion",
@@ -54,6 +58,9 @@ __all__ = [
 
 #: Operating range of every outrigger length, mm (Sec. 4.1; claim S4).
 DEFAULT_LEG_RANGE = (147.1, 172.9)
+
+#: Orientation parametrisations of :func:`draw_poses`.
+ORIENTATIONS = ("euler", "rotation_vector")
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,7 +81,8 @@ class PoseSample:
     cond_dq : ndarray (n,)
         2-norm condition number of ``J(x)`` (Eq. 35) at the true pose.
     cond_line : ndarray (n,)
-        2-norm condition number of the normalised line Jacobian at the true pose.
+        2-norm condition number of the unit-row line Jacobian at the true pose
+        (:func:`isolator.kinematics.condition_number`).
     n_drawn : int
         Candidates drawn (whole batches) until ``n`` were accepted.
     """
@@ -137,28 +145,158 @@ def jacobian_condition(Q: ArrayLike, x: ArrayLike) -> FloatArray:
         return np.linalg.cond(J)
 
 
-def line_jacobian_condition(geometry: Geometry, P: ArrayLike, R: ArrayLike) -> FloatArray:
-    r"""2-norm condition numbers of the normalised line Jacobian (rows ``(e_i, (R a_i) x e_i)``), batched.
+@dataclass(frozen=True, eq=False)
+class PoseDraw:
+    """Poses drawn by :func:`draw_poses`.
+
+    Attributes
+    ----------
+    P : ndarray (n, 3)
+        Positions, mm.
+    angles_deg : ndarray (n, 3)
+        Euler angles of Eq. 17 (``orientation="euler"``) or rotation vectors (``"rotation_vector"``), degrees.
+    R : ndarray (n, 3, 3)
+        Rotations, platform to base.
+    lengths : ndarray (n, 6) or None
+        Leg lengths (Eq. 46), mm, when the leg-range filter was on.
+    n_drawn : int
+        Candidates drawn.
+    """
+
+    P: FloatArray
+    angles_deg: FloatArray
+    R: FloatArray
+    lengths: FloatArray | None
+    n_drawn: int
+
+
+def quaternion_from_rotvec_deg(phi_deg: ArrayLike) -> FloatArray:
+    r"""Unit quaternions ``(q1, q2, q3, q0)`` (scalar last) of rotation vectors in degrees, batched.
+
+    Notes
+    -----
+    .. math:: q = (\sin(|\phi|/2)\, \hat\phi, \cos(|\phi|/2))
+
+    References
+    ----------
+    Zheng et al. (2023), Eq. 20 (the rotation matrix of a unit quaternion).
+    """
+    phi = np.radians(np.asarray(phi_deg, dtype=float))
+    th = np.linalg.norm(phi, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(th > 1e-12, np.sin(th / 2) / np.where(th > 1e-12, th, 1.0), 0.5)
+    return np.concatenate([phi * s, np.cos(th / 2)], axis=-1)
+
+
+def _rotations(angles_deg: FloatArray, orientation: str) -> FloatArray:
+    if orientation == "euler":
+        return rotation_from_euler(angles_deg, degrees=True)
+    return rotation_from_quaternion(quaternion_from_rotvec_deg(angles_deg))
+
+
+def draw_poses(
+    rng: np.random.Generator,
+    n: int,
+    position_box: Mapping[str, Sequence[float]],
+    orientation_bound_deg: float,
+    *,
+    orientation: str = "euler",
+    geometry: Geometry | None = None,
+    leg_range: Sequence[float] = DEFAULT_LEG_RANGE,
+    batch: int = 4096,
+    max_draws: int | None = None,
+) -> PoseDraw:
+    r"""THE pose sampler: ``n`` poses uniform in a position box x orientation cube, optionally leg-filtered.
 
     Parameters
     ----------
-    geometry : Geometry
-    P : array_like (n, 3)
-        mm.
-    R : array_like (n, 3, 3)
+    rng : numpy.random.Generator
+        Seeded generator.
+    n : int
+        Number of poses (>= 1).
+    position_box : mapping
+        ``{x: [lo, hi], y: [lo, hi], z: [lo, hi]}``, mm.
+    orientation_bound_deg : float
+        Half-width ``b`` of the orientation cube, degrees: ``0 < b < 90`` for Euler angles, ``0 < b <= 180``
+        for rotation vectors.
+    orientation : {"euler", "rotation_vector"}
+        ``"euler"``: each Euler angle of Eq. 17 is ``b (2 U - 1)``; ``"rotation_vector"``: each component of
+        the rotation vector is ``rng.uniform(-b, b)`` (both uniform on the cube; the two formulas keep the
+        random streams of the timing/design samplers and of the singularity stage's conditioning table).
+    geometry : Geometry, optional
+        Leg filter on: draw ``batch`` candidates per round and keep those whose six leg lengths (Eq. 46)
+        lie in ``leg_range``, until ``n`` are kept. Off (``None``): exactly ``n`` candidates in one round,
+        all kept.
+    leg_range : (float, float)
+        ``[l_min, l_max]`` in mm (Sec. 4.1: 147.1-172.9), with the filter.
+    batch : int
+        Candidates per round, with the filter.
+    max_draws : int, optional
+        With the filter, give up after this many candidates (default ``1000 n + 10 batch``).
 
     Returns
     -------
-    ndarray (n,)
+    PoseDraw
+
+    Raises
+    ------
+    ValueError
+        Bad ``n``, box, bound, orientation or leg range, or too few candidates accepted within ``max_draws``.
+
+    Notes
+    -----
+    Each round draws the positions ``lo + (hi - lo) U`` (``rng.random((m, 3))``), then the orientations
+    (``(m, 3)``), so a stream is fixed by ``(seed, n, batch, filter)``.
+
+    .. math:: l_{min} \le \|P + R a_i - b_i\| \le l_{max}, \; i = 1..6 \quad (\text{Eq. 46})
+
+    References
+    ----------
+    Zheng et al. (2023), Sec. 4.1, Eqs. 17, 20, 46.
     """
-    P = np.asarray(P, dtype=float)
-    R = np.asarray(R, dtype=float)
-    v = P[:, None, :] + np.einsum("njk,ik->nij", R, geometry.a) - geometry.b
-    e = v / np.linalg.norm(v, axis=-1, keepdims=True)
-    Ra = np.einsum("njk,ik->nij", R, geometry.a)
-    Jl = np.concatenate([e, np.cross(Ra, e)], axis=-1)
-    with np.errstate(divide="ignore"):
-        return np.linalg.cond(Jl)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n must be a positive integer; got {n!r}")
+    check_choice(orientation, "orientation", ORIENTATIONS)
+    box = _box(position_box)
+    bound = float(orientation_bound_deg)
+    euler = orientation == "euler"
+    if not (0.0 < bound < 90.0 if euler else 0.0 < bound <= 180.0):
+        span = "(0, 90)" if euler else "(0, 180]"
+        raise ValueError(f"orientation_bound_deg must be in {span} degrees; got {orientation_bound_deg!r}")
+
+    def draw(m: int) -> tuple[FloatArray, FloatArray]:
+        P = box[:, 0] + (box[:, 1] - box[:, 0]) * rng.random((m, 3))
+        if euler:
+            E = bound * (2.0 * rng.random((m, 3)) - 1.0)
+        else:
+            E = rng.uniform(-bound, bound, size=(m, 3))
+        return P, E
+
+    if geometry is None:
+        P, E = draw(int(n))
+        return PoseDraw(P=P, angles_deg=E, R=_rotations(E, orientation), lengths=None, n_drawn=int(n))
+    lo, hi = (float(v) for v in leg_range)
+    if not (0.0 < lo < hi):
+        raise ValueError(f"leg_range must be [l_min, l_max] with 0 < l_min < l_max (mm); got {leg_range!r}")
+    limit = max_draws if max_draws is not None else 1000 * n + 10 * batch
+    Ps, Es, Ls = [], [], []
+    kept = drawn = 0
+    while kept < n:
+        if drawn >= limit:
+            raise ValueError(
+                f"position_box/orientation_bound_deg/leg_range: only {kept} of {n} poses accepted in {drawn} draws"
+            )
+        P, E = draw(batch)
+        L = leg_lengths(geometry, P, _rotations(E, orientation))
+        ok = np.all((L >= lo) & (L <= hi), axis=1)
+        drawn += batch
+        Ps.append(P[ok])
+        Es.append(E[ok])
+        Ls.append(L[ok])
+        kept += int(ok.sum())
+    P = np.concatenate(Ps)[:n]
+    E = np.concatenate(Es)[:n]
+    return PoseDraw(P=P, angles_deg=E, R=_rotations(E, orientation), lengths=np.concatenate(Ls)[:n], n_drawn=int(drawn))
 
 
 def sample_poses(
@@ -172,6 +310,9 @@ def sample_poses(
     max_draws: int | None = None,
 ) -> PoseSample:
     r"""``n`` random poses in the working range: uniform in the box x Euler cube, kept if every leg is in range.
+
+    :func:`draw_poses` with Euler angles and the leg filter on, plus the condition numbers of ``J(x)``
+    (Eq. 35) and of the line Jacobian at each pose.
 
     Parameters
     ----------
@@ -212,45 +353,19 @@ def sample_poses(
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n must be a positive integer; got {n!r}")
     g = load_geometry(geometry)
-    box = _box(position_box)
-    bound = float(orientation_bound_deg)
-    if not (0.0 < bound < 90.0):
-        raise ValueError(f"orientation_bound_deg must be in (0, 90) degrees; got {orientation_bound_deg!r}")
-    lo, hi = (float(v) for v in leg_range)
-    if not (0.0 < lo < hi):
-        raise ValueError(f"leg_range must be [l_min, l_max] with 0 < l_min < l_max (mm); got {leg_range!r}")
-    limit = max_draws if max_draws is not None else 1000 * n + 10 * batch
-    Ps, Es, Ls = [], [], []
-    kept = drawn = 0
-    while kept < n:
-        if drawn >= limit:
-            raise ValueError(
-                f"position_box/orientation_bound_deg/leg_range: only {kept} of {n} poses accepted in {drawn} draws"
-            )
-        P = box[:, 0] + (box[:, 1] - box[:, 0]) * rng.random((batch, 3))
-        E = bound * (2.0 * rng.random((batch, 3)) - 1.0)
-        L = leg_lengths(g, P, rotation_from_euler(E, degrees=True))
-        ok = np.all((L >= lo) & (L <= hi), axis=1)
-        drawn += batch
-        Ps.append(P[ok])
-        Es.append(E[ok])
-        Ls.append(L[ok])
-        kept += int(ok.sum())
-    P = np.concatenate(Ps)[:n]
-    E = np.concatenate(Es)[:n]
-    L = np.concatenate(Ls)[:n]
-    R = rotation_from_euler(E, degrees=True)
-    x = dual_quaternion_from_pose(P, R)
-    Q, _ = quadratic_system(g, L[0])
+    d = draw_poses(rng, n, position_box, orientation_bound_deg, orientation="euler", geometry=g,
+                   leg_range=leg_range, batch=batch, max_draws=max_draws)
+    x = dual_quaternion_from_pose(d.P, d.R)
+    Q, _ = quadratic_system(g, d.lengths[0])
     return PoseSample(
-        P=P,
-        euler_deg=E,
-        R=R,
+        P=d.P,
+        euler_deg=d.angles_deg,
+        R=d.R,
         x=x,
-        lengths=L,
+        lengths=d.lengths,
         cond_dq=jacobian_condition(Q, x),
-        cond_line=line_jacobian_condition(g, P, R),
-        n_drawn=int(drawn),
+        cond_line=condition_number(g, d.P, d.R, "unit")[0],
+        n_drawn=d.n_drawn,
     )
 
 

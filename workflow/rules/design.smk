@@ -2,24 +2,18 @@
 # in the paper's installation envelope, swept over (alpha, beta) with one shard per outrigger angle theta;
 # the merge picks the recommended layout (best worst-case conditioning subject to the stiffness balance)
 # and writes it as a config overlay, results/design/recommended.yaml. The paper's singularity and timing
-# stages then run again on that layout, with the same scripts, their geometry read from that file (the
-# input named `geometry`, see isolator.stages.common.job_section), under results/design/recommended/.
+# stages then run again on that layout: their rules are reused (`use rule ... as design_... with:`), with
+# the input named `geometry` (see isolator.stages.common.job_section) and outputs under results/design/recommended/.
 #
-# design.smk is included before singularity.smk and timing.smk (alphabetical), so it reads the config
-# sections itself rather than their rule files' variables.
-
-import json
-
-from isolator.design import design_grid
+# Included after singularity.smk and timing.smk (the Snakefile's explicit list): it reuses their rules
+# and SING_CASES. Nothing heavy is imported here: the shard count is read from the config.
 
 DESIGN = config["design"]
-DESIGN_SHARDS = list(range(len(design_grid(DESIGN, config["geometry"]["theta_deg"])[2])))
+# one shard per outrigger angle: design.theta_deg plus the paper's geometry.theta_deg (isolator.design.design_grid)
+DESIGN_SHARDS = list(range(len({float(t) for t in DESIGN["theta_deg"]} | {float(config["geometry"]["theta_deg"])})))
 REC = "results/design/recommended"
 REC_GEOMETRY = "results/design/recommended.yaml"
-REC_SING = dict(config["singularity"], geometries=["recommended"])
-REC_CASES = [f"fig12{k}" for k in config["singularity"]["fig12_orientations"]] + [
-    f"fig13{k}" for k in config["singularity"]["fig13_positions"]
-]
+REC_SING = dict(SING, geometries=["recommended"])
 REC_TIMING = dict(config["timing"], **DESIGN["timing"])
 REC_CHUNKS = list(range(REC_TIMING["n_chunks"]))
 
@@ -76,34 +70,28 @@ rule design_study:
 # ---- the paper's singularity stage on the recommended layout ------------------------------------
 
 
-rule design_singularity_polynomials:
+use rule singularity_polynomials as design_singularity_polynomials with:
     input:
         geometry=REC_GEOMETRY,
     output:
         csv=f"{REC}/singularity/polynomials_{{geometry}}.csv",
         origin=f"{REC}/singularity/origin_values_{{geometry}}.csv",
         json=f"{REC}/singularity/polynomials_{{geometry}}.json",
-        texts=expand(f"{REC}/singularity/poly_{{case}}_{{{{geometry}}}}.txt", case=REC_CASES),
+        texts=expand(f"{REC}/singularity/poly_{{case}}_{{{{geometry}}}}.txt", case=SING_CASES),
     log:
         "logs/design/recommended/polynomials_{geometry}.log",
     benchmark:
         "logs/benchmarks/design/recommended_polynomials_{geometry}.tsv"
     params:
         singularity=REC_SING,
-        geometry=config["geometry"],
     wildcard_constraints:
         geometry="recommended",
-    threads: 1
     resources:
         mem_mb=2000,
         runtime=20,
-    conda:
-        CONDA_ENV
-    script:
-        "../scripts/singularity_polynomials.py"
 
 
-rule design_singularity_surface:
+use rule singularity_surface as design_singularity_surface with:
     input:
         geometry=REC_GEOMETRY,
         polynomials=f"{REC}/singularity/polynomials_recommended.json",
@@ -115,20 +103,11 @@ rule design_singularity_surface:
         "logs/benchmarks/design/recommended_surface_{sing_case}.tsv"
     params:
         singularity=REC_SING,
-        geometry=config["geometry"],
     wildcard_constraints:
         sing_case="fig1[23][a-z]_recommended",
-    threads: 2
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    conda:
-        CONDA_ENV
-    script:
-        "../scripts/singularity_surface.py"
 
 
-rule design_singularity_conditioning:
+use rule singularity_conditioning as design_singularity_conditioning with:
     input:
         geometry=REC_GEOMETRY,
     output:
@@ -141,19 +120,9 @@ rule design_singularity_conditioning:
         "logs/benchmarks/design/recommended_conditioning.tsv"
     params:
         singularity=REC_SING,
-        geometry=config["geometry"],
-        test_pose=pose_param("test_pose"),
-    threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    conda:
-        CONDA_ENV
-    script:
-        "../scripts/singularity_conditioning.py"
 
 
-rule design_singularity_margins:
+use rule singularity_margins as design_singularity_margins with:
     input:
         geometry=REC_GEOMETRY,
     output:
@@ -164,20 +133,9 @@ rule design_singularity_margins:
         "logs/benchmarks/design/recommended_margins.tsv"
     params:
         singularity=REC_SING,
-        geometry=config["geometry"],
-        test_pose=pose_param("test_pose"),
-        initial_guess=pose_param("initial_guess"),
-    threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    conda:
-        CONDA_ENV
-    script:
-        "../scripts/singularity_margins.py"
 
 
-rule design_fig12:
+use rule fig12 as design_fig12 with:
     input:
         notebook="notebooks/fig12_position_singularity.ipynb",
         surf_a=f"{REC}/singularity/surface_fig12a_recommended.npz",
@@ -198,18 +156,9 @@ rule design_fig12:
         "logs/figures/recommended_fig12.log",
     benchmark:
         "logs/benchmarks/figures/recommended_fig12.tsv"
-    params:
-        parameters=notebook_parameters(
-            workspace_mm=float(config["singularity"]["conditioning"]["workspace_mm"]),
-            orientations=json.dumps(config["singularity"]["fig12_orientations"]),
-        ),
-    conda:
-        CONDA_ENV
-    script:
-        "../scripts/run_notebook.py"
 
 
-rule design_fig13:
+use rule fig13 as design_fig13 with:
     input:
         notebook="notebooks/fig13_orientation_singularity.ipynb",
         surf_a=f"{REC}/singularity/surface_fig13a_recommended.npz",
@@ -225,18 +174,12 @@ rule design_fig13:
         "logs/figures/recommended_fig13.log",
     benchmark:
         "logs/benchmarks/figures/recommended_fig13.tsv"
-    params:
-        parameters=notebook_parameters(workspace_deg=float(config["singularity"]["conditioning"]["workspace_deg"])),
-    conda:
-        CONDA_ENV
-    script:
-        "../scripts/run_notebook.py"
 
 
 # ---- the paper's timing stage on the recommended layout (sizes of design.timing) -----------------
 
 
-rule design_timing_chunk:
+use rule fk_timing_chunk as design_timing_chunk with:
     input:
         geometry=REC_GEOMETRY,
         registry=config["claims"]["registry"],
@@ -248,25 +191,11 @@ rule design_timing_chunk:
     benchmark:
         "logs/benchmarks/design/recommended_timing_chunk_{i}.tsv"
     params:
-        chunk=lambda wildcards: int(wildcards.i),
         n_chunks=REC_TIMING["n_chunks"],
-        geometry=config["geometry"],
-        workspace=config["workspace"],
         timing=REC_TIMING,
-        tolerance=config["fk"]["tolerance"],
-        max_iter=config["fk"]["max_iter"],
-        initial_guess=pose_param("initial_guess"),
-    threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=30,
-    conda:
-        CONDA_ENV
-    script:
-        "../scripts/fk_timing_chunk.py"
 
 
-rule design_timing_merge:
+use rule fk_timing_merge as design_timing_merge with:
     input:
         geometry=REC_GEOMETRY,
         rows=expand(f"{REC}/timing/chunk_{{i}}.csv", i=REC_CHUNKS),
@@ -284,20 +213,10 @@ rule design_timing_merge:
     benchmark:
         "logs/benchmarks/design/recommended_timing_merge.tsv"
     params:
-        geometry=config["geometry"],
         timing=REC_TIMING,
-        tolerance=config["fk"]["tolerance"],
-        max_iter=config["fk"]["max_iter"],
-        test_pose=pose_param("test_pose"),
-        initial_guess=pose_param("initial_guess"),
-    threads: 1
     resources:
         mem_mb=4000,
         runtime=30,
-    conda:
-        CONDA_ENV
-    script:
-        "../scripts/fk_timing_merge.py"
 
 
 # ---- the design figure -------------------------------------------------------------------------
@@ -362,7 +281,7 @@ BENCHMARKS.extend(
     expand("logs/benchmarks/design/sweep_{shard}.tsv", shard=DESIGN_SHARDS)
     + ["logs/benchmarks/design/study.tsv"]
     + ["logs/benchmarks/design/recommended_polynomials_recommended.tsv"]
-    + expand("logs/benchmarks/design/recommended_surface_{case}_recommended.tsv", case=REC_CASES)
+    + expand("logs/benchmarks/design/recommended_surface_{case}_recommended.tsv", case=SING_CASES)
     + [f"logs/benchmarks/design/recommended_{n}.tsv" for n in ("conditioning", "margins", "timing_merge")]
     + expand("logs/benchmarks/design/recommended_timing_chunk_{i}.tsv", i=REC_CHUNKS)
     + [f"logs/benchmarks/figures/{n}.tsv" for n in ("recommended_fig12", "recommended_fig13", "design")]

@@ -1,23 +1,20 @@
-"""Snakemake entry point: exact locus polynomials of one geometry (Sec. 5, Eqs. 47-50)."""
+"""Snakemake entry point: exact locus polynomials of one geometry (Sec. 5, Eqs. 47-50); see isolator.stages.singularity."""
 
 import json
 from pathlib import Path
 
 from isolator.io import atomic_write_text, job_logger, write_csv, write_json
-from isolator.singularity import polynomial_stage
+from isolator.stages import singularity
 from isolator.stages.common import job_section
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "singularity_polynomials")
-geometry_cfg = job_section(sm, "geometry")  # the config's, or the input geometry file's
-cfg = dict(sm.params.singularity, geometries=[sm.wildcards.geometry])
-out = polynomial_stage(cfg, geometry_cfg)
+out = singularity.run_polynomials(sm.params.singularity, job_section(sm, "geometry"), sm.wildcards.geometry)
 write_csv(sm.output.csv, out["rows"])
 write_csv(sm.output.origin, out["origin"])
 write_json(sm.output.json, {"polynomials": out["json"], "certificates": out["certificates"]})
 for path in sm.output.texts:
-    key = Path(path).stem.removeprefix("poly_")
-    atomic_write_text(path, out["text"][key])
+    atomic_write_text(path, out["text"][Path(path).stem.removeprefix("poly_")])
 for r in out["rows"].itertuples():
     log.info("%s/%s: degree %s, %s terms, zero=%s, relation=%s (%s, %.2f s)", r.case, r.geometry, r.degree, r.terms,
              r.identically_zero, r.det_relation_verified, r.route, r.seconds)

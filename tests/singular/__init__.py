@@ -1,0 +1,1 @@
+"""Tests of isolator.singular (Sec. 5, Eqs. 47-50)."""
