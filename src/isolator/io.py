@@ -9,7 +9,7 @@ import math
 import os
 import socket
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -56,11 +56,16 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
         raise
 
 
-def job_logger(log_path: str | os.PathLike[str] | None, name: str) -> logging.Logger:
+class _JobLogFile(logging.FileHandler):
+    """The file handler of a job log (so that a later :func:`job_logger` replaces it on captured loggers)."""
+
+
+def job_logger(log_path: str | os.PathLike[str] | None, name: str, capture: Sequence[str] = ()) -> logging.Logger:
     """A logger writing to the Snakemake job's log file (and stderr).
 
     Its first line names the host and, inside a Slurm job, the Slurm job id (``SLURM_JOB_ID``), so
-    that a job's log shows where it ran (the cluster test checks it).
+    that a job's log shows where it ran (the cluster test checks it). ``capture`` names other loggers
+    (e.g. ``"papermill"``) whose INFO records go to the log file too (not to stderr).
     """
     logger = logging.getLogger(f"isolator.{name}")
     logger.setLevel(logging.INFO)
@@ -68,9 +73,15 @@ def job_logger(log_path: str | os.PathLike[str] | None, name: str) -> logging.Lo
     fmt = logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s")
     if log_path:
         Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        fh = logging.FileHandler(log_path, mode="w", encoding="utf-8")
+        fh = _JobLogFile(log_path, mode="w", encoding="utf-8")
         fh.setFormatter(fmt)
         logger.addHandler(fh)
+        for other in capture:
+            captured = logging.getLogger(other)
+            captured.setLevel(logging.INFO)
+            for old in [h for h in captured.handlers if isinstance(h, _JobLogFile)]:
+                captured.removeHandler(old)
+            captured.addHandler(fh)
     sh = logging.StreamHandler()
     sh.setFormatter(fmt)
     logger.addHandler(sh)

@@ -1,9 +1,9 @@
 """The claims ledger: paper values beside reproduced values, with a verdict and its evidence.
 
-Each stage decides the claims it can and writes ``results/<stage>/verdicts.json`` with
-:func:`write_verdicts`; :func:`build_ledger` merges those files with the registry
-(``config/claims.yaml``, paper values only) into ``results/claims/claims.csv``. A claim no stage
-has decided yet is ``pending``.
+Each stage decides the claims it can and writes its verdicts file (``results/<stage>/verdicts.json``)
+with :func:`write_verdicts`; :func:`build_ledger` merges those files with the registry (paper values
+only) into the ledger, written by :func:`write_ledger` (``results/claims/claims.csv``) and read back by
+:func:`read_ledger`. A claim no stage has decided yet is ``pending``.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import json
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
+from io import StringIO
 from typing import Any
 
 import numpy as np
@@ -29,6 +30,8 @@ __all__ = [
     "read_verdicts",
     "build_ledger",
     "write_ledger",
+    "read_ledger",
+    "verdict_counts",
     "max_abs_error",
     "verdict_within",
     "paper_value",
@@ -162,14 +165,46 @@ def build_ledger(registry: Mapping[str, Any], verdict_files: Sequence[str | os.P
 
 def write_ledger(path: str | os.PathLike[str], rows: Sequence[Mapping[str, Any]]) -> None:
     """Write ledger rows as CSV with :data:`LEDGER_COLUMNS` (atomically)."""
-    import io
-
-    buf = io.StringIO()
+    buf = StringIO()
     w = csv.DictWriter(buf, fieldnames=list(LEDGER_COLUMNS), lineterminator="\n")
     w.writeheader()
     for r in rows:
         w.writerow({k: r[k] for k in LEDGER_COLUMNS})
     atomic_write_text(path, buf.getvalue())
+
+
+def read_ledger(path: str | os.PathLike[str]) -> list[dict[str, str]]:
+    """Read a ledger written by :func:`write_ledger` (columns :data:`LEDGER_COLUMNS`).
+
+    Raises
+    ------
+    ValueError
+        A column is missing, an id repeats, or a verdict is not one of :data:`VERDICTS`.
+    """
+    with open(path, encoding="utf-8", newline="") as fh:
+        reader = csv.DictReader(fh)
+        missing = [c for c in LEDGER_COLUMNS if c not in (reader.fieldnames or [])]
+        if missing:
+            raise ValueError(f"ledger {path}: missing columns {missing}")
+        rows = [dict(r) for r in reader]
+    seen: set[str] = set()
+    for r in rows:
+        if r["id"] in seen:
+            raise ValueError(f"ledger {path}: claim id {r['id']!r} appears twice")
+        seen.add(r["id"])
+        if r["verdict"] not in VERDICTS:
+            raise ValueError(f"ledger {path}: claim {r['id']} has verdict {r['verdict']!r}, not one of {VERDICTS}")
+    return rows
+
+
+def verdict_counts(rows: Sequence[Mapping[str, Any]]) -> dict[str, int]:
+    """Number of ledger rows per verdict, for every verdict of :data:`VERDICTS`."""
+    counts = dict.fromkeys(VERDICTS, 0)
+    for r in rows:
+        if r["verdict"] not in counts:
+            raise ValueError(f"claim {r['id']}: unknown verdict {r['verdict']!r}")
+        counts[r["verdict"]] += 1
+    return counts
 
 
 def paper_value(registry: Mapping[str, Any], claim_id: str) -> Any:

@@ -1,4 +1,4 @@
-# What the report shows, section by section (read by isolator.report; workflow/rules/report.smk takes the
+# What the report shows, section by section (read by isolator.report.sections; workflow/rules/report.smk takes the
 # files listed here as inputs when a stage of this workflow builds them).
 #
 # This file holds presentation metadata only: the paper's own captions (quoted from the paper text), which
@@ -10,7 +10,7 @@
 #            paper's statement, in plain words) and the claim ids that decide it; the report shows the
 #            computed verdict and evidence sentence of each of those claims.
 # sections:  one per stage, in reading order. Every claim id of config/claims.yaml belongs to exactly one
-#            section (the ledger's evidence link points there; tests/test_report.py checks the cover).
+#            section (the ledger's evidence link points there; tests/report/test_sections.py checks the cover).
 #   figures: id (the make target / file stem), paper figure number (null for ours), the paper's caption,
 #            the claims it supports, its image, the tables behind it, presentation notes.
 #   tables:  path, caption, optional `where` (column -> allowed values) and `columns` (subset to show).

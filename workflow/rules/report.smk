@@ -1,9 +1,10 @@
 # The self-contained offline HTML report: summary, claims ledger, one section per stage and figure
 # (metadata in workflow/report/figures.yaml), the executed notebooks (NOTEBOOKS, filled by the figure
 # rules), methods (workflow/report/methods.md) and provenance (git, versions, config sha256, CPU, wall
-# time per stage from the BENCHMARKS files). All lists are read through input functions at DAG time, so
-# this file may be included before or after the stage rules.
-from isolator.report import section_files
+# time per stage from the BENCHMARKS files); built by isolator.stages.report. All lists are read through
+# input functions at DAG time, so this file may be included before or after the stage rules.
+# isolator.report.sections imports only the standard library (no numpy, sympy or numba) at parse time.
+from isolator.report.sections import section_files
 
 
 REPORT_SECTIONS = "workflow/report/figures.yaml"

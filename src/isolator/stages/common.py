@@ -52,5 +52,3 @@ def job_section(job: Any, section: str) -> dict[str, Any]:
         return checked["geometry"]
     base.update(overlay)
     return base
-
-
