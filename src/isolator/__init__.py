@@ -1,7 +1,7 @@
 """Reproduction of Zheng et al. (2023), dual-quaternion kinematics of a 6-DOF vibration isolator.
 
-Conventions: dual quaternions ``x = (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)`` (vector parts
-first, scalar last); Euler angles by Eq. 17; millimetres and newtons.
+The conventions (order of ``x``, the sign of ``q_d``, Euler angles, units) are stated once, in
+``docs/equations.md``, with the map from each equation of the paper to its function.
 
 The names below are imported on first use (PEP 562), so ``import isolator.io`` in a workflow
 script does not pay for sympy, numba and the solvers it does not need.

@@ -1,5 +1,5 @@
 """One module per Snakemake stage: ``run(...)`` takes parsed inputs and returns tables, verdicts, evidence.
 
-Workflow scripts (``workflow/scripts/``) only read the ``snakemake`` object, call a stage's ``run`` and
+The workflow's scripts only read the ``snakemake`` object, call a stage's ``run`` and
 write its outputs; everything a stage computes lives here or below.
 """

@@ -7,8 +7,8 @@ compiled driver of :mod:`isolator.fk.compiled`) and records one row
 per (pose, method, guess kind) with :data:`ROW_COLUMNS`; :func:`run_merge` summarises the merged
 rows and decides claim F4 (:mod:`isolator.stages.fk_timing_summary`).
 
-Conventions
------------
+Table columns
+-------------
 Positions mm, angles degrees in the tables; times in nanoseconds per solve (median of the repeats of
 one pose). ``converged`` = the residual test ``max|f| <= f_tol`` passed **and** the decoded pose
 reproduces the six leg lengths within ``leg_tol`` (as :class:`isolator.fk.reference.TerminationCondition`).

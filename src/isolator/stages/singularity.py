@@ -3,7 +3,7 @@
 Each entry point takes the rule's parsed config sections (``singularity:``, ``geometry:`` after
 :func:`isolator.stages.common.job_section`, the poses) and input paths, builds the stage's geometries
 once (:func:`stage_geometries`: exact joints and their floating-point twins) and returns the tables,
-texts and verdicts that ``workflow/scripts/singularity_*.py`` write.
+texts and verdicts that the workflow's singularity scripts write.
 """
 
 from __future__ import annotations
@@ -315,7 +315,7 @@ def singularity_verdicts(
 
 
 # ---------------------------------------------------------------------------------------------
-# entry points of the rules (workflow/scripts/singularity_*.py)
+# entry points of the rules (one per singularity script of the workflow)
 # ---------------------------------------------------------------------------------------------
 def run_polynomials(cfg: Mapping[str, Any], geometry_cfg: Mapping[str, Any], geometry: str) -> dict[str, Any]:
     """Rule ``singularity_polynomials``: :func:`polynomial_stage` for one geometry of the config."""
