@@ -80,7 +80,9 @@ def _interrupt(work: Path, sig: signal.Signals, after: str, *extra: str) -> None
     try:
         _wait_for_running_job(work, proc, after=after)
         os.killpg(proc.pid, sig)
-        proc.wait(timeout=120)
+        # Snakemake shuts down gracefully on SIGTERM (cleans up incomplete outputs); on a loaded 2-core
+        # machine that took over 120 s once, so allow 300 s before calling the shutdown hung
+        proc.wait(timeout=300)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
