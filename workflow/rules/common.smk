@@ -49,7 +49,7 @@ def local_rule_names(rules):
 # Figure rules: one papermill notebook per figure group (notebooks/<name>.ipynb, first code cell tagged
 # `parameters`), executed by workflow/scripts/run_notebook.py with the named kernel "isolator".
 #
-# Convention (every figure rule follows it):
+# Convention, followed by every figure rule --
 #   input:  notebook=<template>, plus one named input per data file the notebook reads;
 #   output: notebook=results/notebooks/<name>.ipynb, plus one named output per figure file;
 #   params: parameters=notebook_parameters()  -> every named input and output except `notebook`
