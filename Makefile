@@ -9,7 +9,7 @@ SNAKEMAKE := $(PY) -m snakemake --workflow-profile workflow/profiles/default --c
 # hard limit of `make test-cluster`, seconds (bring-up, two workflow runs, checks, teardown)
 CLUSTER_TIMEOUT ?= 1200
 
-.PHONY: reproduce test test-cluster cluster lint fuzz lock clean env fig06 fig09 fig10 fig11 fig12 fig13 timing design bench help chromium report snakemake-report
+.PHONY: reproduce test test-cluster cluster lint fuzz lock clean env fig06 fig09 fig10 fig11 fig12 fig13 timing design bench help chromium report report-pdf snakemake-report
 
 help:
 	@echo "make reproduce   build .venv from environment.lock and run the whole pipeline -> results/report/index.html"
@@ -18,6 +18,7 @@ help:
 	@echo "make cluster     run the whole pipeline on a Slurm cluster (workflow/profiles/slurm; see README)"
 	@echo "make fig06 ...   rebuild one figure (fig06 fig09 fig10 fig11 fig12 fig13 timing design) and what it needs"
 	@echo "make report      rebuild results/report/index.html; make snakemake-report: Snakemake's own report"
+	@echo "make report-pdf  print the report to results/report/report.pdf (A4, headless Chromium; page counts in report_pages.json)"
 	@echo "make fuzz        >= 10 000 hypothesis examples of forward kinematics (make test runs a few)"
 	@echo "make lock        regenerate environment.lock (hashes, Python 3.11.7) from pyproject.toml"
 	@echo "make bench       run every bench/*.py -> results/bench/*.json (timings of this machine)"
@@ -33,15 +34,18 @@ $(STAMP): environment.lock pyproject.toml
 
 env: $(STAMP)
 
-reproduce: $(STAMP)
+# the report's PDF (rule report_pdf) prints with the system's Chromium: `chromium` installs it
+reproduce: $(STAMP) chromium
 	$(SNAKEMAKE)
 
-# The browser test (tests/test_browser.py) opens the report in headless Chromium: install Debian's package
-# if it is missing (as root, or through sudo).
+# The browser test (tests/test_browser.py) and the report's PDF drive Debian's headless Chromium through
+# Playwright (never `playwright install`: no browser download); pdfinfo (poppler-utils) counts the PDF's
+# pages. Install both if missing (as root, or through sudo).
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 chromium:
-	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
-	    ($(SUDO) apt-get update && $(SUDO) apt-get install -y --no-install-recommends chromium)
+	@(command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1) && \
+	    command -v pdfinfo >/dev/null 2>&1 || \
+	    ($(SUDO) apt-get update && $(SUDO) apt-get install -y --no-install-recommends chromium poppler-utils)
 
 test: $(STAMP) chromium
 	$(PY) -m pytest -q
@@ -74,6 +78,9 @@ design: $(STAMP)
 
 report: $(STAMP)
 	$(SNAKEMAKE) results/report/index.html
+
+report-pdf: $(STAMP) chromium
+	$(SNAKEMAKE) results/report/report.pdf
 
 # Snakemake's own HTML report of the last run (figures and key tables carry report() captions).
 snakemake-report: $(STAMP)

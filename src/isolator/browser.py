@@ -1,58 +1,114 @@
-"""Open an HTML file in headless Chromium and report what a reader's browser would see.
+"""Open an HTML file in headless Chromium (through Playwright) and report what a reader's browser would see.
 
-Dependency-free: Chromium is driven through the DevTools protocol over ``--remote-debugging-pipe``
-(NUL-terminated JSON messages on file descriptors 3 and 4 of the browser process), so neither a
-websocket library nor Playwright/Selenium is needed. Used by ``tests/test_browser.py`` and from the
-command line::
+Playwright's Python package drives the system's Chromium (Debian's ``/usr/bin/chromium``, installed by
+``make chromium``) through ``executable_path``: no browser is downloaded (never run ``playwright
+install``). Used by ``tests/test_browser.py``, by the report's PDF rule and from the command line::
 
-    .venv/bin/python -m isolator.browser results/report/index.html --screenshot results/report/screenshot.png
+    .venv/bin/python -m isolator.browser results/report/index.html --tiles results/report/tiles
 
-What is checked (:func:`inspect_page`): every ``<img>`` decodes (``naturalWidth > 0`` after
-``img.decode()``), the number of ledger rows (``tr.claim-row``), console errors and uncaught exceptions,
-and every request the page made. Requests to the network are blocked (``Network.setBlockedURLs`` and a
-host-resolver rule that resolves nothing), and still recorded, so a report that tries to fetch anything
-is caught without anything leaving the machine. The screenshot is of the whole page (the viewport is
-resized to the document's height first).
+What :func:`inspect_page` checks:
+
+- every ``<img>`` decodes (``naturalWidth > 0`` after ``img.decode()``);
+- no request leaves the file: every request whose URL is not ``file:``/``data:``/``about:``/``blob:``
+  is recorded and aborted (Playwright's routing), so nothing leaves the machine;
+- console errors, uncaught exceptions and failed local requests;
+- every ``<details>`` opens (``open`` set, its content then taller than its summary);
+- every in-page link (``href="#..."``) names an element id of the page;
+- the ledger rows (``table.ledger tr.claim-row``);
+- the whole page, viewport by viewport: with every ``<details>`` open, one screenshot per viewport
+  height from top to bottom (so Chromium's ~16 000 px capture limit of a full-page screenshot does not
+  apply), each checked non-blank (:func:`tile_is_blank`).
+
+:func:`print_pdf` prints a page to an A4 PDF (``page.pdf``) and counts its pages with ``pdfinfo``
+(Debian's poppler-utils), whole and up to the end of the main text.
 """
 
 from __future__ import annotations
 
 import argparse
-import base64
+import io
 import json
+import math
 import os
-import select
+import re
 import shutil
 import subprocess
 import sys
 import tempfile
-import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["LOCAL_SCHEMES", "PageReport", "find_chromium", "inspect_page", "main"]
+__all__ = [
+    "LOCAL_SCHEMES",
+    "CHROMIUM_ARGS",
+    "PageReport",
+    "find_chromium",
+    "tile_is_blank",
+    "inspect_page",
+    "pdf_pages",
+    "print_pdf",
+    "main",
+]
 
 #: URL schemes that do not leave the machine.
 LOCAL_SCHEMES = ("data:", "file:", "about:", "blob:", "chrome-error:")
 
+#: Chromium flags of this machine (no GPU, no background connections to a closed network).
+CHROMIUM_ARGS = (
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+)
+
 _PROBE = r"""
-(async () => {
+async () => {
   const imgs = Array.from(document.images);
   const decoded = await Promise.all(imgs.map(i => i.decode().then(() => true, () => false)));
   const rows = Array.from(document.querySelectorAll("table.ledger tr.claim-row"));
+  const links = Array.from(document.querySelectorAll("a[href]")).map(a => a.getAttribute("href"));
+  const inPage = links.filter(h => h.startsWith("#"));
+  const broken = inPage.filter(h => {
+    const id = decodeURIComponent(h.slice(1));
+    return !(id === "" || document.getElementById(id) || document.getElementsByName(id).length);
+  });
   const el = document.documentElement;
   return {
-    images: imgs.map((i, k) => ({src: i.getAttribute("src").slice(0, 40), alt: i.alt,
+    images: imgs.map((i, k) => ({src: (i.getAttribute("src") || "").slice(0, 40), alt: i.alt,
                                   naturalWidth: i.naturalWidth, naturalHeight: i.naturalHeight,
                                   decoded: decoded[k]})),
     ledger_row_ids: rows.map(r => r.id),
+    in_page_links: inPage.length,
+    broken_links: Array.from(new Set(broken)),
+    other_links: links.filter(h => !h.startsWith("#")),
     title: document.title,
     width: Math.max(el.scrollWidth, document.body.scrollWidth),
-    height: Math.max(el.scrollHeight, document.body.scrollHeight),
     client_width: el.clientWidth,
   };
-})()
+}
+"""
+
+_OPEN_DETAILS = r"""
+() => {
+  const all = Array.from(document.querySelectorAll("details"));
+  all.forEach(d => { d.open = true; });
+  const closed = [];
+  all.forEach((d, k) => {
+    const s = d.querySelector(":scope > summary");
+    const sh = s ? s.getBoundingClientRect().height : 0;
+    if (!d.open || d.getBoundingClientRect().height <= sh + 1) {
+      closed.push((s ? s.textContent : "details #" + k).trim().slice(0, 80));
+    }
+  });
+  const el = document.documentElement;
+  return {count: all.length, closed: closed, height: Math.max(el.scrollHeight, document.body.scrollHeight)};
+}
 """
 
 
@@ -68,17 +124,19 @@ class PageReport:
     ledger_row_ids : list of str
         ``id`` of every ``tr.claim-row`` of ``table.ledger``.
     console_errors : list of str
-        Console messages of level error/assert, uncaught exceptions, and browser log entries of level
-        error.
+        Console messages of type error/assert, uncaught exceptions, failed local requests.
     requests : list of str
-        URL of every request the page made (``Network.requestWillBeSent``), ``data:`` URLs cut short.
+        URL of every request the page made (``data:`` URLs cut short).
     remote_requests : list of str
-        Those whose scheme is not one of :data:`LOCAL_SCHEMES`.
+        Those whose scheme is not one of :data:`LOCAL_SCHEMES` (each was aborted).
+    details, details_not_opening : int, list of str
+        Number of ``<details>`` and the summaries of those that did not open.
+    in_page_links, broken_links, other_links : int, list of str, list of str
+        Links to ``#...`` (and the targets that do not exist), and links elsewhere (navigation only).
     width, height, client_width : int
-        Document size in CSS pixels and the viewport's width (``width > client_width``: the page
-        scrolls sideways).
-    screenshot : str or None
-        Path of the full-page PNG, if one was asked for.
+        Document width, height with every ``<details>`` open, viewport width (CSS pixels).
+    tiles : list of dict
+        Per viewport tile: ``y`` (scroll offset), ``blank`` and ``path`` (if saved).
     """
 
     images: list[dict[str, Any]] = field(default_factory=list)
@@ -86,11 +144,16 @@ class PageReport:
     console_errors: list[str] = field(default_factory=list)
     requests: list[str] = field(default_factory=list)
     remote_requests: list[str] = field(default_factory=list)
+    details: int = 0
+    details_not_opening: list[str] = field(default_factory=list)
+    in_page_links: int = 0
+    broken_links: list[str] = field(default_factory=list)
+    other_links: list[str] = field(default_factory=list)
     title: str = ""
     width: int = 0
     height: int = 0
     client_width: int = 0
-    screenshot: str | None = None
+    tiles: list[dict[str, Any]] = field(default_factory=list)
 
 
 def find_chromium() -> str:
@@ -99,258 +162,204 @@ def find_chromium() -> str:
     Raises
     ------
     FileNotFoundError
-        None is installed (``make test`` installs Debian's ``chromium``).
+        None is installed (``make chromium`` installs Debian's ``chromium``).
     """
     candidates = [os.environ.get("CHROMIUM", ""), "chromium", "chromium-browser", "google-chrome"]
     for c in candidates:
         if c and shutil.which(c):
             return str(shutil.which(c))
-    raise FileNotFoundError("chromium not found: install it (apt-get install chromium) or set CHROMIUM=/path")
+    raise FileNotFoundError("chromium not found: install it (make chromium) or set CHROMIUM=/path")
 
 
-class _Pipe:
-    """The DevTools protocol over the browser's fds 3 (commands in) and 4 (messages out)."""
+def tile_is_blank(png: bytes, min_fraction: float = 1e-3) -> bool:
+    """True if fewer than ``min_fraction`` of the tile's pixels differ from its most common colour."""
+    from PIL import Image
 
-    def __init__(self, argv: list[str], stderr_path: Path, timeout: float) -> None:
-        self.timeout = timeout
-        cmd_r, self._cmd_w = os.pipe()
-        self._msg_r, msg_w = os.pipe()
+    with Image.open(io.BytesIO(png)) as im:
+        grey = im.convert("L")
+        hist = grey.histogram()
+        n = grey.width * grey.height
+    return n == 0 or (n - max(hist)) < min_fraction * n
 
-        def _child_fds() -> None:  # runs in the child between fork and exec
-            # move both ends clear of 3 and 4 first (a pipe end may already be 3 or 4), then place them
-            hi_r, hi_w = os.dup(cmd_r), os.dup(msg_w)
-            if min(hi_r, hi_w) <= 4:
-                hi_r, hi_w = os.dup2(hi_r, 100), os.dup2(hi_w, 101)
-            os.dup2(hi_r, 3)
-            os.dup2(hi_w, 4)
-            os.set_inheritable(3, True)
-            os.set_inheritable(4, True)
 
-        self._stderr = open(stderr_path, "wb")  # noqa: SIM115  (closed in close())
-        self.proc = subprocess.Popen(  # noqa: S603
-            argv,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=self._stderr,
-            preexec_fn=_child_fds,  # noqa: PLW1509
-            close_fds=False,
+@contextmanager
+def _page(html: str | os.PathLike[str], chromium: str | None, width: int, height: int, timeout: float) -> Iterator[Any]:
+    """A Playwright page with ``html`` loaded, remote requests aborted, and the events recorded in
+    ``page.isolator_report`` (a :class:`PageReport`)."""
+    from playwright.sync_api import sync_playwright
+
+    path = Path(html).resolve()
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} does not exist")
+    report = PageReport()
+
+    def on_route(route: Any) -> None:
+        url = route.request.url
+        if url.startswith(LOCAL_SCHEMES):
+            route.continue_()
+        else:
+            report.remote_requests.append(url)
+            route.abort("blockedbyclient")
+
+    def on_console(msg: Any) -> None:
+        if msg.type in ("error", "assert"):
+            report.console_errors.append(f"console.{msg.type}: {msg.text}")
+
+    def on_failed(req: Any) -> None:
+        if req.url.startswith(("file:", "blob:")):
+            report.console_errors.append(f"request failed: {req.url} ({req.failure})")
+
+    with tempfile.TemporaryDirectory(prefix="isolator-chromium-") as profile, sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(
+            profile,
+            executable_path=chromium or find_chromium(),
+            headless=True,
+            args=list(CHROMIUM_ARGS),
+            viewport={"width": width, "height": height},
+            timeout=timeout * 1000,
         )
-        os.close(cmd_r)
-        os.close(msg_w)
-        self._buf = b""
-        self._next_id = 0
-        self.events: list[dict[str, Any]] = []
-
-    def _read_message(self, deadline: float) -> dict[str, Any]:
-        while b"\0" not in self._buf:
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise TimeoutError("chromium did not answer in time")
-            ready, _, _ = select.select([self._msg_r], [], [], left)
-            if ready:
-                chunk = os.read(self._msg_r, 1 << 20)
-                if not chunk:
-                    raise RuntimeError(f"chromium exited (code {self.proc.poll()})")
-                self._buf += chunk
-        raw, self._buf = self._buf.split(b"\0", 1)
-        return json.loads(raw)
-
-    def call(self, method: str, params: dict[str, Any] | None = None, session: str | None = None) -> dict[str, Any]:
-        self._next_id += 1
-        msg: dict[str, Any] = {"id": self._next_id, "method": method, "params": params or {}}
-        if session:
-            msg["sessionId"] = session
-        os.write(self._cmd_w, json.dumps(msg).encode() + b"\0")
-        deadline = time.monotonic() + self.timeout
-        while True:
-            m = self._read_message(deadline)
-            if m.get("id") == self._next_id:
-                if "error" in m:
-                    raise RuntimeError(f"{method}: {m['error']}")
-                return m.get("result", {})
-            self.events.append(m)
-
-    def wait_event(self, method: str, deadline: float) -> dict[str, Any]:
-        for m in self.events:
-            if m.get("method") == method:
-                return m
-        while True:
-            m = self._read_message(deadline)
-            self.events.append(m)
-            if m.get("method") == method:
-                return m
-
-    def drain(self, seconds: float) -> None:
-        deadline = time.monotonic() + seconds
         try:
-            while True:
-                self.events.append(self._read_message(deadline))
-        except TimeoutError:
-            pass
-
-    def close(self) -> None:
-        try:
-            os.write(self._cmd_w, json.dumps({"id": 0, "method": "Browser.close"}).encode() + b"\0")
-            self.proc.wait(timeout=10)
-        except (OSError, subprocess.TimeoutExpired):
-            self.proc.kill()
-            self.proc.wait()
-        for fd in (self._cmd_w, self._msg_r):
-            try:
-                os.close(fd)
-            except OSError:
-                pass
-        self._stderr.close()
+            ctx.set_default_timeout(timeout * 1000)
+            ctx.route("**/*", on_route)
+            page = ctx.new_page()
+            page.on("console", on_console)
+            page.on("pageerror", lambda exc: report.console_errors.append(f"exception: {exc}"))
+            page.on("requestfailed", on_failed)
+            page.on("request", lambda r: report.requests.append(r.url[:60] if r.url.startswith("data:") else r.url))
+            page.goto(path.as_uri(), wait_until="load")
+            page.isolator_report = report
+            yield page
+        finally:
+            ctx.close()
 
 
 def inspect_page(
-    html_path: str | os.PathLike[str],
-    screenshot: str | os.PathLike[str] | None = None,
-    width: int = 1300,
-    timeout: float = 60.0,
+    html: str | os.PathLike[str],
+    tiles_dir: str | os.PathLike[str] | None = None,
     chromium: str | None = None,
+    width: int = 1300,
+    height: int = 900,
+    timeout: float = 120.0,
 ) -> PageReport:
-    """Load ``html_path`` in headless Chromium with the network blocked and report what happened.
+    """Open ``html`` in headless Chromium and check it (module docstring); see :class:`PageReport`.
 
     Parameters
     ----------
-    html_path : path
-        The HTML file (opened as ``file://``).
-    screenshot : path, optional
-        Where to write a full-page PNG screenshot.
-    width : int
-        Viewport width in CSS pixels.
-    timeout : float
-        Seconds allowed for each protocol call and for the page load.
+    html : path
+        The page (opened as a ``file:`` URL).
+    tiles_dir : path, optional
+        Where the viewport tiles are saved as ``tile_NNN.png`` (they are checked either way).
     chromium : str, optional
         Browser binary (default :func:`find_chromium`).
-
-    Returns
-    -------
-    PageReport
-
-    Raises
-    ------
-    FileNotFoundError
-        ``html_path`` or the browser does not exist.
-    TimeoutError, RuntimeError
-        The browser did not load the page or answer in time, or exited.
+    width, height : int
+        Viewport, CSS pixels (one tile is one viewport).
+    timeout : float
+        Seconds for the browser to start and for each page operation.
     """
-    path = Path(html_path).resolve()
-    if not path.is_file():
-        raise FileNotFoundError(f"html_path: no such file {path}")
-    binary = chromium or find_chromium()
-    with tempfile.TemporaryDirectory(prefix="isolator-chromium-") as profile:
-        argv = [
-            binary,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--no-default-browser-check",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--disable-extensions",
-            "--disable-dev-shm-usage",
-            "--host-resolver-rules=MAP * ~NOTFOUND",
-            f"--user-data-dir={profile}",
-            "--remote-debugging-pipe",
-            "about:blank",
-        ]
-        cdp = _Pipe(argv, Path(profile) / "stderr.log", timeout)
-        try:
-            target = cdp.call("Target.createTarget", {"url": "about:blank"})["targetId"]
-            session = cdp.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
-            for domain in ("Page", "Runtime", "Log", "Network"):
-                cdp.call(f"{domain}.enable", session=session)
-            cdp.call(
-                "Network.setBlockedURLs",
-                {"urls": ["http://*", "https://*", "ws://*", "wss://*", "ftp://*"]},
-                session=session,
-            )
-            cdp.call(
-                "Emulation.setDeviceMetricsOverride",
-                {"width": width, "height": 1000, "deviceScaleFactor": 1, "mobile": False},
-                session=session,
-            )
-            cdp.events.clear()
-            cdp.call("Page.navigate", {"url": path.as_uri()}, session=session)
-            cdp.wait_event("Page.loadEventFired", time.monotonic() + timeout)
-            probe = cdp.call(
-                "Runtime.evaluate",
-                {"expression": _PROBE, "awaitPromise": True, "returnByValue": True},
-                session=session,
-            )
-            if "exceptionDetails" in probe:
-                raise RuntimeError(f"page probe failed: {probe['exceptionDetails']}")
-            value = probe["result"]["value"]
-            report = PageReport(
-                images=value["images"],
-                ledger_row_ids=value["ledger_row_ids"],
-                title=value["title"],
-                width=int(value["width"]),
-                height=int(value["height"]),
-                client_width=int(value["client_width"]),
-            )
-            if screenshot is not None:
-                cdp.call(
-                    "Emulation.setDeviceMetricsOverride",
-                    {"width": width, "height": report.height, "deviceScaleFactor": 1, "mobile": False},
-                    session=session,
-                )
-                shot = cdp.call(
-                    "Page.captureScreenshot",
-                    {"format": "png", "captureBeyondViewport": True, "fromSurface": True},
-                    session=session,
-                )
-                out = Path(screenshot)
-                out.parent.mkdir(parents=True, exist_ok=True)
-                out.write_bytes(base64.b64decode(shot["data"]))
-                report.screenshot = str(out)
-            cdp.drain(0.3)  # late console messages
-        finally:
-            cdp.close()
-    for m in cdp.events:
-        method, params = m.get("method"), m.get("params", {})
-        if method == "Network.requestWillBeSent":
-            url = params["request"]["url"]
-            report.requests.append(url[:60] if url.startswith("data:") else url)
-            if not url.startswith(LOCAL_SCHEMES):
-                report.remote_requests.append(url)
-        elif method == "Runtime.consoleAPICalled" and params.get("type") in ("error", "assert"):
-            text = " ".join(str(a.get("value", a.get("description", ""))) for a in params.get("args", []))
-            report.console_errors.append(f"console.{params['type']}: {text}")
-        elif method == "Runtime.exceptionThrown":
-            d = params.get("exceptionDetails", {})
-            report.console_errors.append(f"exception: {d.get('exception', {}).get('description', d.get('text'))}")
-        elif method == "Log.entryAdded" and params.get("entry", {}).get("level") == "error":
-            e = params["entry"]
-            report.console_errors.append(f"log ({e.get('source')}): {e.get('text')} {e.get('url', '')}".strip())
+    with _page(html, chromium, width, height, timeout) as page:
+        report: PageReport = page.isolator_report
+        probe = page.evaluate(_PROBE)
+        for k in ("images", "ledger_row_ids", "in_page_links", "broken_links", "other_links", "title",
+                  "width", "client_width"):  # fmt: skip
+            setattr(report, k, probe[k])
+        opened = page.evaluate(_OPEN_DETAILS)
+        report.details, report.details_not_opening, report.height = opened["count"], opened["closed"], opened["height"]
+        out = None if tiles_dir is None else Path(tiles_dir)
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+        for k in range(max(1, math.ceil(report.height / height))):
+            y = k * height
+            page.evaluate(f"window.scrollTo(0, {y})")
+            png = page.screenshot(full_page=False)
+            tile: dict[str, Any] = {"y": y, "blank": tile_is_blank(png)}
+            if out is not None:
+                tile["path"] = str(out / f"tile_{k:03d}.png")
+                Path(tile["path"]).write_bytes(png)
+            report.tiles.append(tile)
+        page.wait_for_timeout(200)  # late console messages
     return report
 
 
+def pdf_pages(pdf: str | os.PathLike[str]) -> int:
+    """Number of pages of a PDF, read by ``pdfinfo`` (Debian's poppler-utils)."""
+    exe = shutil.which("pdfinfo")
+    if exe is None:
+        raise FileNotFoundError("pdfinfo not found: install poppler-utils (make chromium)")
+    out = subprocess.run([exe, str(pdf)], check=True, capture_output=True, text=True).stdout
+    m = re.search(r"^Pages:\s+(\d+)", out, re.MULTILINE)
+    if m is None:
+        raise ValueError(f"pdfinfo printed no page count for {pdf}")
+    return int(m.group(1))
+
+
+def print_pdf(
+    html: str | os.PathLike[str],
+    pdf: str | os.PathLike[str],
+    hide_after_main: Sequence[str] = ("#appendix",),
+    chromium: str | None = None,
+    timeout: float = 120.0,
+) -> dict[str, int]:
+    """Print ``html`` to an A4 PDF (headless Chromium, ``page.pdf``) and count its pages with ``pdfinfo``.
+
+    The whole page is written to ``pdf``; the main text is measured by printing the page again with the
+    elements of ``hide_after_main`` (CSS selectors: what follows the end of the main text) hidden.
+
+    Returns
+    -------
+    dict
+        ``pages`` (the whole PDF) and ``main_pages`` (the main text alone).
+    """
+    pdf = Path(pdf)
+    pdf.parent.mkdir(parents=True, exist_ok=True)
+    opts = {"format": "A4", "print_background": True, "margin": {k: "12mm" for k in ("top", "bottom", "left", "right")}}
+    with _page(html, chromium, 1300, 900, timeout) as page:
+        page.emulate_media(media="print")
+        page.pdf(path=str(pdf), **opts)
+        missing = [s for s in hide_after_main if page.query_selector(s) is None]
+        if missing:
+            raise ValueError(f"{html}: no element {missing} marks what follows the main text")
+        page.add_style_tag(content=", ".join(hide_after_main) + " { display: none !important; }")
+        with tempfile.TemporaryDirectory() as tmp:
+            main = Path(tmp) / "main.pdf"
+            page.pdf(path=str(main), **opts)
+            main_pages = pdf_pages(main)
+        report: PageReport = page.isolator_report
+        if report.remote_requests:
+            raise ValueError(f"{html} requested remote resources {report.remote_requests[:5]}")
+    return {"pages": pdf_pages(pdf), "main_pages": main_pages}
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Command line: inspect a report, print a JSON summary, exit 1 if a check fails."""
+    """Command line: inspect a page (print a JSON summary, exit 1 if a check fails), or print it to PDF."""
     ap = argparse.ArgumentParser(prog="python -m isolator.browser", description=__doc__.split("\n\n")[0])
     ap.add_argument("html", help="HTML file to open")
-    ap.add_argument("--screenshot", help="write a full-page PNG here")
+    ap.add_argument("--tiles", help="save the viewport tiles in this folder")
+    ap.add_argument("--pdf", help="print to this A4 PDF instead and report the page counts")
     ap.add_argument("--width", type=int, default=1300)
     args = ap.parse_args(argv)
-    r = inspect_page(args.html, screenshot=args.screenshot, width=args.width)
+    if args.pdf:
+        print(json.dumps(print_pdf(args.html, args.pdf)))
+        return 0
+    r = inspect_page(args.html, tiles_dir=args.tiles, width=args.width)
     bad_images = [i for i in r.images if not (i["decoded"] and i["naturalWidth"] > 0)]
+    blank = [t["y"] for t in r.tiles if t["blank"]]
     summary = {
         "images": len(r.images),
         "images_not_decoded": bad_images,
         "ledger_rows": len(r.ledger_row_ids),
         "console_errors": r.console_errors,
         "remote_requests": r.remote_requests,
+        "details": r.details,
+        "details_not_opening": r.details_not_opening,
+        "in_page_links": r.in_page_links,
+        "broken_links": r.broken_links,
         "size": [r.width, r.height],
-        "screenshot": r.screenshot,
+        "tiles": len(r.tiles),
+        "blank_tiles_at_y": blank,
     }
     print(json.dumps(summary, indent=1))
-    return 1 if bad_images or r.console_errors or r.remote_requests else 0
+    failed = bad_images or r.console_errors or r.remote_requests or r.details_not_opening or r.broken_links or blank
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from io import StringIO
 from typing import Any
 
@@ -32,6 +33,13 @@ __all__ = [
     "write_ledger",
     "read_ledger",
     "verdict_counts",
+    "ERRATA_COLUMNS",
+    "under_reading",
+    "under_printed",
+    "load_errata",
+    "errata_table",
+    "write_errata",
+    "errata_counts",
     "max_abs_error",
     "verdict_within",
     "paper_value",
@@ -50,7 +58,27 @@ LEDGER_COLUMNS = (
     "tolerance",
     "verdict",
     "evidence",
+    "reproduced_under",
+    "error_under",
+    "verdict_under_errata",
+    "under",
 )
+#: Columns of ``results/claims/errata.csv`` (:func:`errata_table`).
+ERRATA_COLUMNS = (
+    "id",
+    "key",
+    "location",
+    "printed",
+    "reading",
+    "plausible",
+    "claims",
+    "rescues",
+    "breaks",
+    "unchanged",
+    "in_force",
+    "evidence",
+)
+_ERRATUM_KEYS = ("id", "key", "location", "printed", "reading", "plausible", "claims")
 
 
 @dataclass(frozen=True)
@@ -72,6 +100,11 @@ class Verdict:
         Largest absolute difference to the paper value, where numeric.
     tolerance : float or None
         Tolerance declared from the precision the paper prints.
+    under : dict
+        The claim re-decided under alternative readings (errata of ``config/errata.yaml``): reading key
+        (an erratum's ``key``, or several joined by ``+`` when they act together) -> ``{value, error,
+        tolerance, verdict, note}`` from :func:`under_reading`, with the SAME tolerance as ``verdict``.
+        Computed by the stage that decides the claim; empty where no erratum touches it.
     """
 
     id: str
@@ -80,12 +113,38 @@ class Verdict:
     evidence: str
     abs_error: float | None = None
     tolerance: float | None = None
+    under: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.verdict not in VERDICTS:
             raise ValueError(f"verdict of {self.id} must be one of {VERDICTS}; got {self.verdict!r}")
         if not self.evidence.strip():
             raise ValueError(f"verdict of {self.id} needs evidence")
+        for key, u in self.under.items():
+            missing = {"value", "error", "tolerance", "verdict", "note"} - set(u)
+            if missing or u["verdict"] not in VERDICTS:
+                raise ValueError(f"verdict of {self.id}: reading {key!r} needs value, error, tolerance, verdict, note")
+
+
+def under_reading(
+    value: Any, error: float | None, tolerance: float | None, note: str, verdict: str | None = None
+) -> dict[str, Any]:
+    """One entry of :attr:`Verdict.under`: the claim's value under a reading and its verdict.
+
+    ``verdict`` defaults to :func:`verdict_within` of ``error`` and ``tolerance`` (both required then);
+    pass it for a non-numeric claim. ``note`` says in a few words what was evaluated.
+    """
+    if verdict is None:
+        if error is None or tolerance is None:
+            raise ValueError("under_reading: a numeric reading needs error and tolerance (or pass verdict)")
+        verdict = verdict_within(float(error), float(tolerance))
+    return {
+        "value": value,
+        "error": None if error is None else float(error),
+        "tolerance": None if tolerance is None else float(tolerance),
+        "verdict": verdict,
+        "note": note,
+    }
 
 
 def max_abs_error(ours: Any, paper: Any) -> float:
@@ -100,6 +159,14 @@ def max_abs_error(ours: Any, paper: Any) -> float:
 def verdict_within(error: float, tolerance: float) -> str:
     """``reproduced`` if ``error <= tolerance`` else ``not_reproduced``."""
     return "reproduced" if error <= tolerance else "not_reproduced"
+
+
+def under_printed(value: Any, ours: Any, paper: Any, note: str) -> dict[str, Any]:
+    """An :attr:`Verdict.under` entry from :func:`compare_printed` of ``ours`` with the printed ``paper``
+    values (each at its printed precision, the same rule as the printed verdict)."""
+    cmp = compare_printed(ours, paper)
+    verdict = "reproduced" if cmp.passed else "not_reproduced"
+    return under_reading(value, cmp.worst_error, cmp.worst_tolerance, note, verdict)
 
 
 def load_registry(path: str | os.PathLike[str]) -> dict[str, Any]:
@@ -127,13 +194,110 @@ def read_verdicts(path: str | os.PathLike[str]) -> list[Verdict]:
         return [Verdict(**row) for row in json.load(fh)]
 
 
-def build_ledger(registry: Mapping[str, Any], verdict_files: Sequence[str | os.PathLike[str]]) -> list[dict]:
+def load_errata(path: str | os.PathLike[str], registry: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Read the errata registry (``config/errata.yaml``) and check it against the claims registry.
+
+    Each erratum has exactly the keys ``id, key, location, printed, reading, plausible, claims``;
+    ids and keys are unique, ``key`` has no ``+`` and every claim id exists in ``registry``.
+    """
+    with open(path, encoding="utf-8") as fh:
+        doc = yaml.safe_load(fh)
+    if not isinstance(doc, Mapping) or set(doc) != {"errata"} or not isinstance(doc["errata"], list):
+        raise ValueError(f"{path}: errata registry needs exactly one top-level 'errata' list")
+    known = {c["id"] for c in registry["claims"]}
+    out, ids, keys = [], set(), set()
+    for e in doc["errata"]:
+        if not isinstance(e, Mapping) or set(e) != set(_ERRATUM_KEYS):
+            got = sorted(e) if isinstance(e, Mapping) else e
+            raise ValueError(f"{path}: an erratum needs exactly the keys {list(_ERRATUM_KEYS)}; got {got}")
+        if e["id"] in ids or e["key"] in keys or "+" in str(e["key"]):
+            raise ValueError(f"{path}: erratum {e['id']} repeats an id or key, or its key contains '+'")
+        bad = [c for c in e["claims"] if c not in known]
+        if bad or not e["claims"]:
+            raise ValueError(f"{path}: erratum {e['id']} touches no claim or unknown claims {bad}")
+        ids.add(e["id"])
+        keys.add(e["key"])
+        out.append({k: e[k] for k in _ERRATUM_KEYS})
+    return out
+
+
+def _errata_sets(v: Verdict, errata: Sequence[Mapping[str, Any]]) -> dict[frozenset[str], dict[str, Any]]:
+    """The verdict's ``under`` entries keyed by sets of erratum ids, checked against the registry."""
+    by_key = {e["key"]: e for e in errata}
+    out = {}
+    for key, u in v.under.items():
+        parts = key.split("+")
+        unknown = [p for p in parts if p not in by_key]
+        if unknown:
+            raise ValueError(f"claim {v.id}: reading {key!r} names no erratum of the errata registry ({unknown})")
+        stray = [by_key[p]["id"] for p in parts if v.id not in by_key[p]["claims"]]
+        if stray:
+            raise ValueError(f"claim {v.id}: evaluated under {stray}, which do not list {v.id} among their claims")
+        out[frozenset(by_key[p]["id"] for p in parts)] = u
+    for e in errata:
+        if v.id in e["claims"] and frozenset([e["id"]]) not in out:
+            raise ValueError(
+                f"erratum {e['id']} touches claim {v.id}, but the stage deciding {v.id} did not evaluate "
+                f"reading {e['key']!r} (an erratum must be derived, not asserted)"
+            )
+    return out
+
+
+def _id_order(ids: frozenset[str]) -> tuple[int, list[str]]:
+    return len(ids), sorted(ids, key=lambda i: (len(i), i))
+
+
+def _join(ids: Iterable[str]) -> str:
+    return "+".join(sorted(ids, key=lambda i: (len(i), i)))
+
+
+def _under_columns(v: Verdict | None, errata: Sequence[Mapping[str, Any]] | None) -> dict[str, str]:
+    """``reproduced_under, error_under, verdict_under_errata, under`` of one ledger row."""
+    if v is None or errata is None:
+        return {"reproduced_under": "", "error_under": "", "verdict_under_errata": "pending" if v is None else v.verdict,
+                "under": "{}"}  # fmt: skip
+    sets = _errata_sets(v, errata)
+    under = {_join(k): {f: u[f] for f in ("verdict", "error", "tolerance", "note")} for k, u in sets.items()}
+    if v.verdict == "reproduced":
+        best, err, verdict = frozenset(), v.abs_error, "reproduced"
+    else:
+        ok = sorted((k for k, u in sets.items() if u["verdict"] == "reproduced"), key=_id_order)
+        if ok:
+            best, err, verdict = ok[0], sets[ok[0]]["error"], "reproduced"
+        else:
+            # no set rescues it: the error of the closest reading, the claim as printed (the empty set) included
+            cands = [(frozenset(), {"error": v.abs_error, "tolerance": v.tolerance}), *sets.items()]
+            numeric = [(u["error"] / u["tolerance"] if u["tolerance"] else math.inf, _id_order(k), u["error"])
+                       for k, u in cands if u["error"] is not None]  # fmt: skip
+            best, err, verdict = frozenset(), (min(numeric)[2] if numeric else None), v.verdict
+    return {
+        "reproduced_under": _join(best),
+        "error_under": "" if err is None else repr(float(err)),
+        "verdict_under_errata": verdict,
+        "under": json.dumps(to_jsonable(under), sort_keys=True),
+    }
+
+
+def build_ledger(
+    registry: Mapping[str, Any],
+    verdict_files: Sequence[str | os.PathLike[str]],
+    errata: Sequence[Mapping[str, Any]] | None = None,
+) -> list[dict]:
     """Merge stage verdicts with the registry: one row per registry claim, in registry order.
+
+    ``verdict`` is the claim as printed. With ``errata`` (:func:`load_errata`), each row also gets
+    ``reproduced_under`` (the smallest set of erratum ids, joined by ``+``, under which the stage found
+    the claim reproduced within the same tolerance; empty if it is reproduced as printed or under no
+    set), ``error_under`` (the error under that set; for a claim no set rescues, the error under its
+    closest reading, the claim as printed counted as one), ``verdict_under_errata`` and ``under`` (JSON:
+    every reading the stage evaluated).
 
     Raises
     ------
     ValueError
-        A verdict names an id that is not in the registry, or two stages decide the same id.
+        A verdict names an id that is not in the registry, or two stages decide the same id; with
+        ``errata``: a reading names no erratum or one that does not list the claim, or an erratum
+        touches a decided claim whose stage did not evaluate it.
     """
     claims = list(registry["claims"])
     known = {c["id"] for c in claims}
@@ -158,19 +322,85 @@ def build_ledger(registry: Mapping[str, Any], verdict_files: Sequence[str | os.P
                 "tolerance": "" if v is None or v.tolerance is None else repr(float(v.tolerance)),
                 "verdict": "pending" if v is None else v.verdict,
                 "evidence": "stage not built yet" if v is None else v.evidence,
+                **_under_columns(v, errata),
             }
         )
     return rows
 
 
-def write_ledger(path: str | os.PathLike[str], rows: Sequence[Mapping[str, Any]]) -> None:
-    """Write ledger rows as CSV with :data:`LEDGER_COLUMNS` (atomically)."""
+def errata_table(errata: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
+    """One row per erratum (:data:`ERRATA_COLUMNS`): the claims it rescues, breaks or leaves as they are.
+
+    A claim touched by erratum E is *rescued* if it is not reproduced as printed and E belongs to its
+    ``reproduced_under``; *broken* if it is reproduced as printed but not under E; otherwise
+    *unchanged*. An erratum is in force for the whole paper only if it rescues a claim and breaks none.
+    """
+    by_id = {r["id"]: r for r in rows}
+    out = []
+    for e in errata:
+        rescues, breaks, same, notes = [], [], [], []
+        for cid in e["claims"]:
+            r = by_id[cid]
+            u = json.loads(r["under"] or "{}").get(e["id"])
+            if r["verdict"] == "pending" or u is None:
+                same.append(cid)
+                notes.append(f"{cid}: not decided")
+                continue
+            if r["verdict"] != "reproduced" and e["id"] in r["reproduced_under"].split("+"):
+                rescues.append(cid)
+            elif r["verdict"] == "reproduced" and u["verdict"] != "reproduced":
+                breaks.append(cid)
+            else:
+                same.append(cid)
+            err = "" if u["error"] is None else f", error {u['error']:.3g} (tolerance {u['tolerance']:.3g})"
+            notes.append(f"{cid}: {u['note']} -> {u['verdict']}{err}")
+        in_force = (
+            "yes" if rescues and not breaks else ("no: breaks " + " ".join(breaks) if breaks else "no: rescues none")
+        )
+        out.append({
+            **{k: str(e[k]) for k in ("id", "key", "location", "printed", "reading", "plausible")},
+            "claims": " ".join(e["claims"]), "rescues": " ".join(rescues), "breaks": " ".join(breaks),
+            "unchanged": " ".join(same), "in_force": in_force, "evidence": "; ".join(notes),
+        })  # fmt: skip
+    return out
+
+
+def write_errata(path: str | os.PathLike[str], table: Sequence[Mapping[str, Any]]) -> None:
+    """Write :func:`errata_table` rows as CSV with :data:`ERRATA_COLUMNS` (atomically)."""
+    _write_rows(path, table, ERRATA_COLUMNS)
+
+
+def _write_rows(path: str | os.PathLike[str], rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
     buf = StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(LEDGER_COLUMNS), lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
     w.writeheader()
     for r in rows:
-        w.writerow({k: r[k] for k in LEDGER_COLUMNS})
+        w.writerow({k: r[k] for k in columns})
     atomic_write_text(path, buf.getvalue())
+
+
+def errata_counts(rows: Sequence[Mapping[str, Any]], table: Sequence[Mapping[str, Any]]) -> dict[str, int]:
+    """Reproduced claims as printed, under the errata in force, and under any erratum.
+
+    ``in_force``: a claim counts if it is reproduced as printed and no erratum in force breaks it, or
+    its ``reproduced_under`` uses only errata in force. ``any``: reproduced as printed or under some set
+    (errata that break another claim included).
+    """
+    force = {t["id"] for t in table if t["in_force"] == "yes"}
+    broken = {c for t in table if t["id"] in force for c in t["breaks"].split()}
+    printed = sum(r["verdict"] == "reproduced" for r in rows)
+    any_ = sum(r["verdict"] == "reproduced" or bool(r.get("reproduced_under")) for r in rows)
+    in_force = 0
+    for r in rows:
+        under = set(filter(None, r.get("reproduced_under", "").split("+")))
+        if (r["verdict"] == "reproduced" and r["id"] not in broken) or (under and under <= force):
+            in_force += 1
+    return {"total": len(rows), "as_printed": printed, "in_force": in_force, "any": any_}
+
+
+def write_ledger(path: str | os.PathLike[str], rows: Sequence[Mapping[str, Any]]) -> None:
+    """Write ledger rows as CSV with :data:`LEDGER_COLUMNS` (atomically)."""
+    _write_rows(path, rows, LEDGER_COLUMNS)
 
 
 def read_ledger(path: str | os.PathLike[str]) -> list[dict[str, str]]:

@@ -135,6 +135,12 @@ def test_notebook_section_title_tags_and_anchor(tmp_path):
     assert "<em>text</em>" in body and "shown output" in body and "visible_source()" in body
     assert "secret_source" not in body and "p = 1" not in body and "dropped" not in body and "My title" not in body
     assert "hide-input" in HIDE_INPUT_TAGS and "parameters" in REMOVE_CELL_TAGS
+    # headings nest under the report's: h2 of the notebook becomes h5 with offset 3, never beyond h6
+    nb.cells.append(nbformat.v4.new_markdown_cell("## Part\n\n##### Deep"))
+    nbformat.write(nb, path)
+    nested = notebook_section(path, heading_offset=3)["html"]
+    assert "<h5" in nested and "</h5>" in nested and "<h6" in nested and "<h2" not in nested
+    assert "<h2" in notebook_section(path)["html"]
 
 
 def test_hidden_code_and_parameters_not_shown(report):

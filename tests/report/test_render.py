@@ -4,6 +4,7 @@ remote-resource check, and the report of a real quick run (config/quick.yaml) in
 from __future__ import annotations
 
 import base64
+import csv
 import re
 from collections import Counter
 
@@ -30,10 +31,16 @@ def test_every_internal_link_resolves(report):
     ids = {a["id"] for _, a in report["parsed"].tags if "id" in a}
     hrefs = [a["href"] for t, a in report["parsed"].tags if t == "a" and a.get("href", "").startswith("#")]
     assert hrefs and not [h for h in hrefs if h[1:] not in ids]
-    # each ledger row links to the section that holds its evidence
+    # each row of the compact claims table links to the claim's evidence, inside the section that owns it
+    main, appendix = report["html"].split('id="end-of-main-text"')
     for cid in (c["id"] for c in load_registry(REGISTRY)["claims"]):
         row = report["html"].split(f'id="claim-{cid}"')[1].split("</tr>")[0]
-        assert re.search(r'class="evidence-link" href="#(sec|fig)-', row), cid
+        assert f'href="#ev-{cid}"' in row, cid
+        section = main.split(f'id="ev-{cid}"')[0].rsplit('<section class="stage" id="', 1)[1].split('"')[0]
+        assert section.startswith("sec-"), cid
+    # the raw tables and the notebooks come after the end of the main text, collapsed
+    assert 'class="notebook raw"' in appendix and 'class="notebook' not in main
+    assert 'class="data"' not in main and 'class="data"' in appendix
 
 
 def test_methods_rendered_from_config(report):
@@ -112,6 +119,10 @@ def test_report_from_quick_run(quick_run):
     assert not re.search(
         r"""(src|href|srcset|data|poster)\s*=\s*["']?\s*(https?:)?//""", re.sub(r"<a\b[^>]*>", "", text), re.IGNORECASE
     )
+    # the two verdicts: the errata table of the run, and the ledger's columns under the errata
+    table = list(csv.DictReader(open(quick_run / "results" / "claims" / "errata.csv", encoding="utf-8")))
+    assert table and all(f'id="erratum-{e["id"]}"' in text for e in table)
+    assert all(r["verdict_under_errata"] in ("reproduced", r["verdict"]) for r in rows)
     for f in (f for s in load_sections(SECTIONS)["sections"] for f in s.get("figures") or []):
         png = quick_run / f["image"]
         if png.exists():
@@ -121,3 +132,31 @@ def test_report_from_quick_run(quick_run):
     prov = text.split('id="provenance"')[1]
     for b in ("stiffness", "fk_convergence", "fig06", "claims"):
         assert f"<td>{b}</td>" in prov
+
+
+def test_summary_shows_errata_and_counts_under_them(tmp_path, fig06):
+    """A fake errata table: the summary lists each erratum with what it rescues and breaks, and counts the
+    claims reproduced under the errata in force beside the counts as printed."""
+    import contextlib
+    import csv as _csv
+
+    from isolator.ledger import ERRATA_COLUMNS
+
+    ledger = fake_ledger(tmp_path)
+    errata = tmp_path / "errata.csv"
+    with open(errata, "w", newline="", encoding="utf-8") as fh:
+        w = _csv.DictWriter(fh, fieldnames=list(ERRATA_COLUMNS))
+        w.writeheader()
+        w.writerow({**dict.fromkeys(ERRATA_COLUMNS, "x"), "id": "E9", "reading": "sin <for> cos", "claims": "S1",
+                    "rescues": "", "breaks": "", "unchanged": "S1", "in_force": "no: rescues none"})  # fmt: skip
+    with contextlib.chdir(fig06["dir"]):
+        write_report(tmp_path / "index.html", ledger, [], sections=SECTIONS, errata=errata)
+    text = (tmp_path / "index.html").read_text(encoding="utf-8")
+    summary = text.split('id="summary"')[1].split('id="ledger"')[0]
+    assert 'id="erratum-E9"' in summary and "sin &lt;for&gt; cos" in summary and "no: rescues none" in summary
+    assert 'data-under="in_force">1<' in summary  # only the one claim reproduced as printed
+    assert summary.index("most important findings") < summary.index('id="errata"')
+    bad = tmp_path / "bad.csv"
+    bad.write_text("id,reading\nE1,x\n", encoding="utf-8")
+    with pytest.raises(ValueError, match="missing columns"), contextlib.chdir(fig06["dir"]):
+        write_report(tmp_path / "index.html", ledger, [], sections=SECTIONS, errata=bad)

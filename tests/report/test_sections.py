@@ -120,17 +120,22 @@ def test_figure_sections_show_paper_caption_claims_image_and_differences(report,
         if f["caption"]:
             assert f"&ldquo;{esc(f['caption'])}&rdquo;" in block or f"“{f['caption']}”" in block
         for cid in f["claims"]:
-            assert f'href="#claim-{cid}"' in block
-        assert "What differs and why" in block
+            assert f'href="#ev-{cid}"' in block
+        assert "What differs:" in block
         if f["id"] == "fig06":  # built in this fake run: embedded byte for byte
             src = re.search(r'<img class="figure-image"[^>]*src="data:image/png;base64,([^"]+)"', block).group(1)
             assert base64.b64decode(src) == Path(fig06["out_png"]).read_bytes()
-            assert "Numbers behind it" in block and "theta_balanced_deg" in block
+            # the numbers behind it are in the appendix, collapsed
+            assert 'href="#tables-fig-fig06"' in block and "theta_balanced_deg" not in block
+            behind = text.split('id="tables-fig-fig06"')[1].split("</div>")[0]
+            assert "<details" in behind and "theta_balanced_deg" in behind
         else:  # not built here: a placeholder, never a stale file
             assert 'class="missing"' in block and "<img" not in block
-    # fig06's supporting claim S1 is not_reproduced in the fake ledger: its evidence is under "what differs"
-    s1 = text.split('id="fig-fig06"')[1].split("</article>")[0].split("What differs and why")[1]
-    assert esc("r_k2 = 1 gives 33.69 deg <fake>") in s1
+    # fig06's supporting claim S1 is not_reproduced in the fake ledger: "what differs" names it and links to
+    # its evidence, which its section shows once
+    s1 = text.split('id="fig-fig06"')[1].split("</article>")[0].split("What differs:")[1]
+    assert 'href="#ev-S1"' in s1 and "not reproduced" in s1
+    assert esc("r_k2 = 1 gives 33.69 deg <fake>") in text.split('id="ev-S1"')[1].split("</div>")[0]
 
 
 def test_import_is_light_for_the_workflow_parse():

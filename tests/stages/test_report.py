@@ -55,3 +55,15 @@ def test_run_refuses_a_stale_ledger(tmp_path):
     ledger.write_text("".join([header, "ZZ9" + first[first.index(",") :], *rest]), encoding="utf-8")
     with pytest.raises(ValueError, match="ledger and registry disagree"):
         _run(tmp_path, ledger, [])
+
+
+def test_pdf_counts_pages_against_the_limits(tmp_path):
+    from isolator.stages.report import PAGE_LIMITS, pdf
+
+    long = "".join(f"<p style='break-before: page'>page {k}</p>" for k in range(PAGE_LIMITS["main_pages"] + 1))
+    html = tmp_path / "r.html"
+    html.write_text(f"<!DOCTYPE html><html><body>{long}<section id='appendix'>a</section></body></html>", "utf-8")
+    out = pdf(html, tmp_path / "r.pdf")
+    # 13 forced pages of main text (one more than allowed), then the appendix on the last page
+    assert out == {"pages": 13, "main_pages": 13, "limits": PAGE_LIMITS, "within_limits": False}
+    assert (tmp_path / "r.pdf").read_bytes().startswith(b"%PDF")

@@ -4,9 +4,11 @@
 rule claims:
     input:
         registry=config["claims"]["registry"],
+        errata=config["claims"]["errata"],
         verdicts=VERDICT_FILES,
     output:
-        report("results/claims/claims.csv", caption="../report/captions/claims.rst", category="Claims"),
+        ledger=report("results/claims/claims.csv", caption="../report/captions/claims.rst", category="Claims"),
+        errata="results/claims/errata.csv",
     log:
         "logs/claims/claims.log",
     benchmark:

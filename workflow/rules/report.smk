@@ -14,6 +14,7 @@ rule report:
     input:
         notebooks=lambda wildcards: NOTEBOOKS,
         ledger="results/claims/claims.csv",
+        errata="results/claims/errata.csv",
         registry=config["claims"]["registry"],
         template="workflow/report/template.html.j2",
         sections=REPORT_SECTIONS,
@@ -38,3 +39,25 @@ rule report:
         CONDA_ENV
     script:
         "../scripts/report.py"
+
+
+# The report printed to A4 by headless Chromium (Playwright, the system's chromium: `make chromium`), its
+# pages counted by pdfinfo, whole and up to the end of the main text (limits: report_pages.json). Its
+# benchmark is not in BENCHMARKS: the report lists those, and this rule runs after it.
+rule report_pdf:
+    input:
+        "results/report/index.html",
+    output:
+        pdf="results/report/report.pdf",
+        pages="results/report/report_pages.json",
+    log:
+        "logs/report/report_pdf.log",
+    benchmark:
+        "logs/benchmarks/report/report_pdf.tsv"
+    conda:
+        CONDA_ENV
+    script:
+        "../scripts/report_pdf.py"
+
+
+FINAL_TARGETS.append("results/report/report.pdf")

@@ -10,6 +10,7 @@ log = job_logger(sm.log[0], "report")
 out = run(
     template=sm.input.template,
     ledger=sm.input.ledger,
+    errata=sm.input.errata,
     registry=sm.input.registry,
     notebooks=list(sm.input.notebooks),
     config_files=list(sm.params.config_files),

@@ -6,7 +6,27 @@ import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["ledger_table_rows", "findings"]
+__all__ = ["ledger_table_rows", "findings", "short_value"]
+
+
+def short_value(text: str, limit: int = 70) -> str:
+    """A formatted value cut to ``limit`` characters on one line (``…`` marks the cut), for the compact table."""
+    one = " ".join(str(text).split())
+    return one if len(one) <= limit else one[: limit - 1].rstrip() + "…"
+
+
+def _under_text(r: Mapping[str, str]) -> str:
+    """The claim under the errata, in words: as printed, under E..., or not by any erratum tried."""
+    v = r.get("verdict", "")
+    under = r.get("reproduced_under", "")
+    tried = sorted(json.loads(r.get("under") or "{}"))
+    if v == "reproduced":
+        return "as printed"
+    if under:
+        return "under " + under.replace("+", " + ")
+    if tried:
+        return "not under " + ", ".join(tried)
+    return "no erratum tried"
 
 
 def _format_value(text: str) -> str:
@@ -59,7 +79,7 @@ def ledger_table_rows(rows: Sequence[Mapping[str, str]], registry: Mapping[str, 
         raise ValueError(
             f"ledger and registry disagree: ids not in the registry {unknown}, registry ids not in the ledger {absent}"
         )
-    return [
+    out = [
         {
             "id": r["id"],
             "where": where[r["id"]],
@@ -70,9 +90,18 @@ def ledger_table_rows(rows: Sequence[Mapping[str, str]], registry: Mapping[str, 
             "tolerance": _format_number(r["tolerance"]),
             "verdict": r["verdict"],
             "evidence": r["evidence"],
+            "reproduced_under": r.get("reproduced_under", ""),
+            "error_under": _format_number(r.get("error_under", "")),
+            "verdict_under_errata": r.get("verdict_under_errata") or r["verdict"],
+            "under_text": _under_text(r),
+            "under": json.loads(r.get("under") or "{}"),
         }
         for r in rows
     ]
+    for r in out:
+        r["paper_short"], r["ours_short"] = short_value(r["paper_value"]), short_value(r["reproduced_value"])
+        r["evidence_short"] = short_value(r["evidence"], 240)
+    return out
 
 
 def findings(table_rows: Sequence[Mapping[str, str]], meta: Mapping[str, Any] | None = None) -> list[dict[str, Any]]:

@@ -50,6 +50,7 @@ _MIME_ORDER = (
     "text/plain",
 )
 _ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
+_HEADING = re.compile(r"<(/?)h([1-6])(?=[\s>])", re.IGNORECASE)
 
 
 def execute_notebook(
@@ -175,8 +176,13 @@ def _tags(cell: Mapping[str, Any]) -> set[str]:
     return set(cell.get("metadata", {}).get("tags", []))
 
 
-def notebook_section(path: str | os.PathLike[str], shown_images: Mapping[str, str] | None = None) -> dict[str, str]:
+def notebook_section(
+    path: str | os.PathLike[str], shown_images: Mapping[str, str] | None = None, heading_offset: int = 0
+) -> dict[str, str]:
     """Title, anchor and body HTML of one executed notebook (``shown_images``: see :func:`render_output`).
+
+    ``heading_offset`` demotes the notebook's headings (``h1`` becomes ``h{1 + offset}``, at most ``h6``)
+    so that they nest under the report heading the notebook is shown below.
 
     Markdown cells are rendered (math left as LaTeX text); code cells show their outputs, and their
     source unless tagged with one of :data:`HIDE_INPUT_TAGS`; cells tagged with one of
@@ -209,4 +215,7 @@ def notebook_section(path: str | os.PathLike[str], shown_images: Mapping[str, st
             if body:
                 parts.append('<div class="cell code">' + "\n".join(body) + "</div>")
     anchor = "nb-" + re.sub(r"[^A-Za-z0-9_-]+", "-", stem)
-    return {"title": title, "anchor": anchor, "path": str(path), "html": "\n".join(parts)}
+    body = "\n".join(parts)
+    if heading_offset:
+        body = _HEADING.sub(lambda m: f"<{m.group(1)}h{min(6, int(m.group(2)) + heading_offset)}", body)
+    return {"title": title, "anchor": anchor, "path": str(path), "html": body}

@@ -16,12 +16,15 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..ledger import VERDICTS, verdict_counts
+from ..ledger import VERDICTS, errata_counts, verdict_counts
 from .ledger_view import findings, ledger_table_rows
 from .notebook import markdown_html, notebook_section
 from .sections import build_sections, claim_anchors
 
 __all__ = ["render_methods", "external_resources", "check_self_contained", "render_report"]
+
+# The notebooks are shown in the appendix under an h3: their own h1 becomes an h4.
+_NOTEBOOK_HEADING_OFFSET = 3
 
 # An attribute that makes the browser fetch something: src / href / srcset / data / poster /
 # xlink:href, and CSS url(...) / @import.
@@ -44,7 +47,7 @@ def render_methods(path: str | os.PathLike[str], config: Mapping[str, Any]) -> s
     text = env.from_string(Path(path).read_text(encoding="utf-8")).render(config=config)
     dumped = yaml.safe_dump(json.loads(json.dumps(dict(config), default=str)), sort_keys=False)
     return markdown_html(text) + (
-        '<details class="config" open><summary>Configuration of this run</summary>'
+        '<details class="config"><summary>Configuration of this run</summary>'
         f'<pre class="file">{html.escape(dumped)}</pre></details>'
     )
 
@@ -76,12 +79,15 @@ def render_report(
     meta: Mapping[str, Any] | None = None,
     methods_html: str = "",
     available: Sequence[str] | None = None,
+    errata: Sequence[Mapping[str, str]] = (),
 ) -> str:
     """Render the report HTML from the Jinja template (autoescaped; generated HTML bodies are trusted).
 
     ``meta`` is the parsed sections file (:func:`isolator.report.sections.load_sections`); without it
     every notebook gets a section of its own. ``available``: see
-    :func:`isolator.report.sections.build_sections`.
+    :func:`isolator.report.sections.build_sections`. ``errata``: the rows of ``results/claims/errata.csv``
+    (:func:`isolator.ledger.errata_table`); the summary counts the claims reproduced under the errata in
+    force (:func:`isolator.ledger.errata_counts`).
     """
     import jinja2
     from markupsafe import Markup
@@ -98,9 +104,13 @@ def render_report(
     table = ledger_table_rows(ledger_rows, registry)
     if meta is not None:
         anchors = claim_anchors(meta)
-        sections, others = build_sections(meta, table, notebooks, available)
+        sections, others = build_sections(meta, table, notebooks, available, heading_offset=_NOTEBOOK_HEADING_OFFSET)
     else:
-        anchors, sections, others = {}, [], [notebook_section(p) for p in notebooks]
+        anchors, sections, others = (
+            {},
+            [],
+            [notebook_section(p, heading_offset=_NOTEBOOK_HEADING_OFFSET) for p in notebooks],
+        )
     for r in table:
         r["section"] = anchors.get(r["id"])
     for s in sections:
@@ -112,9 +122,18 @@ def render_report(
     for s in others:
         s["html"] = Markup(s["html"])
     by_verdict = {v: [r for r in table if r["verdict"] == v] for v in VERDICTS}
+    errata = [dict(e) for e in errata]
+    by_id = {r["id"]: r for r in table}
+    for e in errata:
+        for key in ("claims", "rescues", "breaks", "unchanged"):
+            e[key + "_list"] = e.get(key, "").split()
+        e["entries"] = {c: by_id[c]["under"].get(e["id"]) for c in e["claims_list"] if c in by_id}
     return env.get_template(template.name).render(
         title=title,
         counts=verdict_counts(ledger_rows),
+        errata=errata,
+        errata_counts=errata_counts(ledger_rows, errata),
+        in_force=[e["id"] for e in errata if e.get("in_force") == "yes"],
         total=len(ledger_rows),
         verdicts=VERDICTS,
         findings=findings(table, meta),

@@ -226,6 +226,7 @@ def build_sections(
     table_rows: Sequence[Mapping[str, str]],
     notebooks: Sequence[str | os.PathLike[str]] = (),
     available: Sequence[str] | None = None,
+    heading_offset: int = 0,
 ) -> tuple[list[dict[str, Any]], list[dict[str, str]]]:
     """The stage/figure sections of the report, and the notebook sections no stage claims.
 
@@ -242,6 +243,9 @@ def build_sections(
     available : sequence of str, optional
         Files this run built (the report rule's inputs). A figure or table not in it, or absent, is shown
         as not built, so a stale file from another run is never shown. ``None``: every existing file.
+    heading_offset : int
+        Passed to :func:`isolator.report.notebook.notebook_section` (the notebooks' headings nest under
+        the report's).
 
     Returns
     -------
@@ -281,7 +285,7 @@ def build_sections(
         notebook = None
         nb = s.get("notebook")
         if nb and nb in nb_paths and Path(nb).is_file():
-            notebook = notebook_section(nb_paths[nb], shown_images=shown_images)
+            notebook = notebook_section(nb_paths[nb], shown_images=shown_images, heading_offset=heading_offset)
             used_nb.add(nb)
         sections.append(
             {
@@ -296,5 +300,5 @@ def build_sections(
                 "notebook_expected": nb,
             }
         )
-    others = [notebook_section(p) for k, p in nb_paths.items() if k not in used_nb]
+    others = [notebook_section(p, heading_offset=heading_offset) for k, p in nb_paths.items() if k not in used_nb]
     return sections, others

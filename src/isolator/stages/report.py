@@ -8,18 +8,22 @@ remote resource) never replaces a good one.
 
 from __future__ import annotations
 
+import csv
 import logging
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..ledger import load_registry, read_ledger, verdict_counts
+from ..ledger import ERRATA_COLUMNS, load_registry, read_ledger, verdict_counts
 from ..report.provenance import provenance
 from ..report.render import check_self_contained, render_methods, render_report
 from ..report.sections import load_sections
 
-__all__ = ["run"]
+__all__ = ["run", "pdf", "PAGE_LIMITS"]
+
+#: Printed A4 pages allowed: the main text (up to ``#end-of-main-text``) and the whole report.
+PAGE_LIMITS = {"main_pages": 12, "pages": 20}
 
 
 def run(
@@ -35,6 +39,7 @@ def run(
     available: Sequence[str] | None = None,
     root: str | os.PathLike[str] = ".",
     log: logging.Logger | None = None,
+    errata: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """Build the report of a run.
 
@@ -65,6 +70,9 @@ def run(
         Repository root, for the git commit.
     log : logging.Logger, optional
         Where the inputs and the verdict counts are logged.
+    errata : path, optional
+        The errata table of this run (``results/claims/errata.csv``, :func:`isolator.ledger.write_errata`):
+        the summary's errata table and counts under the errata in force.
 
     Returns
     -------
@@ -87,15 +95,59 @@ def run(
     log.info("figures and tables shown %s", available)
     log.info("benchmarks %s", benchmarks)
     rows = read_ledger(ledger)
+    errata_rows = _read_errata(errata) if errata is not None else []
     reg = load_registry(registry)
     meta = load_sections(sections, reg) if sections is not None else None
     extra = [registry] + [p for p in (sections, methods) if p is not None]
     prov = provenance(config_files, root=root, extra_files=extra, benchmark_files=benchmarks)
     methods_html = render_methods(methods, run_config or {}) if methods is not None else ""
     text = render_report(
-        template, rows, reg, notebooks, prov, meta=meta, methods_html=methods_html, available=available
-    )
+        template, rows, reg, notebooks, prov, meta=meta, methods_html=methods_html, available=available,
+        errata=errata_rows,
+    )  # fmt: skip
     check_self_contained(text)
     counts = verdict_counts(rows)
     log.info("verdict counts %s", counts)
     return {"html": text, "claims": Path(ledger).read_bytes().decode("utf-8"), "counts": counts}
+
+
+def _read_errata(path: str | os.PathLike[str]) -> list[dict[str, str]]:
+    """Rows of an errata table; a missing column is an error (a stale table)."""
+    with open(path, encoding="utf-8", newline="") as fh:
+        reader = csv.DictReader(fh)
+        missing = [c for c in ERRATA_COLUMNS if c not in (reader.fieldnames or [])]
+        if missing:
+            raise ValueError(f"errata table {path}: missing columns {missing}")
+        return [dict(r) for r in reader]
+
+
+def pdf(
+    html: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    chromium: str | None = None,
+    log: logging.Logger | None = None,
+) -> dict[str, Any]:
+    """Print the report to an A4 PDF with headless Chromium and count its pages with ``pdfinfo``.
+
+    The main text is measured by printing the page again without the appendix (``#appendix``, after the
+    ``#end-of-main-text`` marker); see :func:`isolator.browser.print_pdf`.
+
+    Returns
+    -------
+    dict
+        ``pages``, ``main_pages``, ``limits`` (:data:`PAGE_LIMITS`) and ``within_limits``.
+
+    Raises
+    ------
+    ValueError
+        ``html`` has no appendix marker or requested a remote resource.
+    """
+    from ..browser import print_pdf
+
+    log = log or logging.getLogger("isolator.report")
+    counts = print_pdf(html, out, hide_after_main=("#appendix",), chromium=chromium)
+    within = all(counts[k] <= v for k, v in PAGE_LIMITS.items())
+    log.info("%s: %d pages, main text %d pages (limits %s)", out, counts["pages"], counts["main_pages"], PAGE_LIMITS)
+    if not within:
+        log.warning("the printed report exceeds its page limits %s: %s", PAGE_LIMITS, counts)
+    return {**counts, "limits": dict(PAGE_LIMITS), "within_limits": within}
