@@ -14,6 +14,8 @@ include: "workflow/rules/fk.smk"
 include: "workflow/rules/timing.smk"
 include: "workflow/rules/singularity.smk"
 include: "workflow/rules/design.smk"
+include: "workflow/rules/workspace.smk"
+include: "workflow/rules/assembly_modes.smk"
 include: "workflow/rules/claims.smk"
 include: "workflow/rules/report.smk"
 

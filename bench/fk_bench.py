@@ -1,6 +1,6 @@
 """Benchmark of the FK solvers: single-pose latency, batch throughput, scipy.optimize.root in the same run.
 
-Writes results/bench/fk_bench.json and prints a table. Run with ``make bench`` (or
+Writes results/bench/fk_bench.json and prints a table and each target of issue 15 (met / missed by). Run with ``make bench`` (or
 ``.venv/bin/python bench/fk_bench.py [--quick]``). Times are of the untraced compiled driver of
 :mod:`isolator.fk.compiled` (timed by :mod:`isolator.fk.timer`) on precomputed inputs (``Q, C`` / ``a, b, l`` and the guess), measured with the
 time-stamp counter inside the compiled loop; scipy is timed from Python around ``root(...)`` with
@@ -37,10 +37,125 @@ from isolator.workspace import (
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-TARGET_LATENCY_NS = 2000.0
-TARGET_SCIPY_FACTOR = 50.0
-TARGET_THROUGHPUT = 1_000_000.0
+#: Targets of issue 15 (benchmark, same machine, same run).
+TARGET_LATENCY_NS = {"newton_dq": 800.0, "newton_euler": 600.0}
+TARGET_SCIPY_FACTOR = 100.0
+TARGET_THROUGHPUT = 3_000_000.0
+TARGET_API_US = 20.0
+TARGET_TRACKING_UPDATES = 3.0
 BOX = {"x": [-20, 20], "y": [-20, 20], "z": [90, 110]}
+ORIENTATION_DEG = 12.0
+
+
+@numba.njit(cache=True, fastmath={"contract"})
+def fma_loop(n, x):  # type: ignore[no-untyped-def]
+    """12 independent dependent chains of ``a = a * b + c`` (one FMA = 2 flops each), ``n`` rounds."""
+    b, c = 0.9999999, 1e-7
+    a0, a1, a2, a3, a4, a5 = x, x + 1, x + 2, x + 3, x + 4, x + 5
+    a6, a7, a8, a9, a10, a11 = x + 6, x + 7, x + 8, x + 9, x + 10, x + 11
+    for _ in range(n):
+        a0 = a0 * b + c
+        a1 = a1 * b + c
+        a2 = a2 * b + c
+        a3 = a3 * b + c
+        a4 = a4 * b + c
+        a5 = a5 * b + c
+        a6 = a6 * b + c
+        a7 = a7 * b + c
+        a8 = a8 * b + c
+        a9 = a9 * b + c
+        a10 = a10 * b + c
+        a11 = a11 * b + c
+    return a0 + a1 + a2 + a3 + a4 + a5 + a6 + a7 + a8 + a9 + a10 + a11
+
+
+def fma_peak_gflops(n: int = 20_000_000) -> dict[str, float]:
+    """Measured FMA throughput of one core (GFLOP/s, 24 flops per round), best of 5."""
+    fma_loop(10, 1.0)
+    best = np.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        fma_loop(n, 1.0)
+        best = min(best, time.perf_counter() - t0)
+    return {"gflops": 24.0 * n / best / 1e9, "rounds": n}
+
+
+def api_call_us(g, lengths, method, n=2000):
+    """Median over 5 repeats of the wall time per ``forward_kinematics(..., backend="numba")`` call (trace=False), us."""
+    from isolator import forward_kinematics
+
+    forward_kinematics(g, lengths, method=method, backend="numba")
+    reps = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            forward_kinematics(g, lengths, method=method, backend="numba")
+        reps.append((time.perf_counter() - t0) / n * 1e6)
+    return float(np.median(reps))
+
+
+def lissajous(n=1000, rate_hz=1000.0):
+    """A smooth 1 s path inside the timing box: Lissajous in position and in the three Euler angles (Eq. 17)."""
+    t = np.arange(n) / rate_hz
+    cx, hx = np.mean(BOX["x"]), 0.8 * np.ptp(BOX["x"]) / 2
+    cy, hy = np.mean(BOX["y"]), 0.8 * np.ptp(BOX["y"]) / 2
+    cz, hz = np.mean(BOX["z"]), 0.8 * np.ptp(BOX["z"]) / 2
+    w = 2 * np.pi
+    P = np.stack([cx + hx * np.sin(w * 1 * t), cy + hy * np.sin(w * 2 * t + 0.5), cz + hz * np.sin(w * 3 * t + 1.0)], 1)
+    amp = 0.8 * ORIENTATION_DEG
+    eul = np.stack([amp * np.sin(w * 2 * t), amp * np.sin(w * 3 * t + 0.3), amp * np.sin(w * 1 * t + 0.7)], 1)
+    return P, rotation_from_euler(eul, degrees=True)
+
+
+def tracking(g, method):
+    """Warm-started FK along :func:`lissajous`: updates per solve, time per solve (API and compiled loop only)."""
+    from isolator import forward_kinematics_batch
+    from isolator.fk.compiled import solve_sequence
+    from isolator.quaternion import dual_quaternion_from_pose
+
+    P, R = lissajous()
+    L = leg_lengths(g, P, R)
+    x_start = dual_quaternion_from_pose(P[0], R[0])  # a controller knows where it starts
+    res = forward_kinematics_batch(g, L, x_start, method=method, warm_start="previous")
+    best = np.inf
+    for _ in range(5):
+        t0 = time.perf_counter()
+        forward_kinematics_batch(g, L, x_start, method=method, warm_start="previous")
+        best = min(best, time.perf_counter() - t0)
+    Q, _ = quadratic_system(g, L[0])
+    Qc, Cs, a, b, Lc = batch_inputs(Q, g.a, g.b, L)
+    X0 = np.broadcast_to(x_start, (len(L), 8)).copy()
+    if REGISTRY[method].unknowns == "euler":
+        X0 = np.ascontiguousarray(euler_guess_from_dual_quaternion(X0))
+    out, it, st, rr = np.empty_like(X0), np.zeros(len(L), np.int64), np.zeros(len(L), np.int64), np.zeros(len(L))
+    args = (T.METHOD_CODES[method], Qc, Cs, a, b, Lc, X0, 1e-4, 100, 1e6, 1, 1e-12, out, it, st, rr)
+    solve_sequence(*args)
+    kern = np.inf
+    for _ in range(20):
+        t0 = time.perf_counter()
+        solve_sequence(*args)
+        kern = min(kern, time.perf_counter() - t0)
+    dp = np.linalg.norm(res.P - P, axis=1)
+    return {
+        "poses": len(L), "rate_hz": 1000.0, "converged_share": float(res.converged.mean()),
+        "certified_share": float(res.certified.mean()), "updates_mean": float(res.iterations[1:].mean()),
+        "updates_max": int(res.iterations[1:].max()), "updates_first_pose": int(res.iterations[0]),
+        "api_us_per_solve": best / len(L) * 1e6, "kernel_ns_per_solve": kern / len(L) * 1e9,
+        "max_position_error_mm": float(dp.max()),
+    }  # fmt: skip
+
+
+def api_batch(g, L, x0, method):
+    """``forward_kinematics_batch`` on all cores, verification and certificate included: solves/s."""
+    from isolator import forward_kinematics_batch
+
+    forward_kinematics_batch(g, L[:16], x0[:16], method=method)
+    best = np.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        forward_kinematics_batch(g, L, x0, method=method)
+        best = min(best, time.perf_counter() - t0)
+    return L.shape[0] / best
 
 
 def cpu_model() -> str:
@@ -115,6 +230,7 @@ def main() -> int:
     x0 = perturbed_guesses(s.P, s.R, np.random.default_rng(1), 5.0, 5.0)[0]
     sample = problem(g, s.P, s.R, x0)
     sub = problem(g, s.P[:n_lat], s.R[:n_lat], x0[:n_lat])
+    peak = fma_peak_gflops(2_000_000 if args.quick else 20_000_000)
     sc_case, sc_case_conv = scipy_latency(g, Pc, Rc, paper_guesses(1), max(50, n_scipy // 5))
     sc_samp, sc_samp_conv = scipy_latency(g, s.P, s.R, x0, n_scipy)
     rows = []
@@ -123,6 +239,9 @@ def main() -> int:
         ls, its, cs, ns = latency(m, sub, hz)
         thr = throughput(m, sample)
         fl = T.flops_per_iteration(m)
+        api = api_call_us(g, case[4][0], m, n=200 if args.quick else 2000)
+        api_thr = api_batch(g, sample[4], x0, m)
+        trk = tracking(g, m)
         rows.append(
             {
                 "method": m,
@@ -130,7 +249,11 @@ def main() -> int:
                     "latency_median_ns": lc, "solves": nc, "iterations": itc, "converged_share": cc,
                     "flops_per_iteration": fl["total"], "flops_per_solve": fl["total"] * itc,
                     "gflops_achieved": fl["total"] * itc / lc, "speedup_vs_scipy_hybr": sc_case / lc,
+                    "share_of_scalar_fma_peak": fl["total"] * itc / lc / peak["gflops"],
                 },
+                "api_single_call_us": api,
+                "api_batch_per_second": api_thr,
+                "tracking": trk,
                 "random_sample": {
                     "latency_median_ns": ls, "solves": ns, "iterations_median": its, "converged_share": cs,
                     "throughput_per_second": thr, "batch_poses": int(sample[5].shape[0]),
@@ -141,24 +264,22 @@ def main() -> int:
         )  # fmt: skip
     fastest = max(rows, key=lambda r: r["random_sample"]["throughput_per_second"])
     targets = {}
-    for m in ("newton_dq", "broyden"):
+
+    def target(name, measured, goal, lower_is_better, unit, **extra):
+        met = measured <= goal if lower_is_better else measured >= goal
+        factor = measured / goal if lower_is_better else goal / measured
+        targets[name] = {"target": goal, "measured": measured, "unit": unit, "met": bool(met),
+                         "missed_by_factor": max(1.0, factor), **extra}  # fmt: skip
+
+    for m, goal in TARGET_LATENCY_NS.items():
         r = next(r for r in rows if r["method"] == m)
-        lat = r["paper_case"]["latency_median_ns"]
-        targets[f"latency_paper_case_{m}"] = {
-            "target_ns": TARGET_LATENCY_NS, "measured_ns": lat, "met": lat <= TARGET_LATENCY_NS,
-            "missed_by_factor": max(1.0, lat / TARGET_LATENCY_NS),
-        }  # fmt: skip
-        f = r["random_sample"]["speedup_vs_scipy_hybr"]
-        targets[f"speedup_vs_scipy_{m}"] = {
-            "target": TARGET_SCIPY_FACTOR,
-            "measured": f,
-            "met": f >= TARGET_SCIPY_FACTOR,
-        }
-    thr = fastest["random_sample"]["throughput_per_second"]
-    targets["throughput_fastest"] = {
-        "method": fastest["method"], "target_per_second": TARGET_THROUGHPUT, "measured_per_second": thr,
-        "met": thr >= TARGET_THROUGHPUT, "missed_by_factor": max(1.0, TARGET_THROUGHPUT / thr),
-    }  # fmt: skip
+        target(f"latency_paper_case_{m}", r["paper_case"]["latency_median_ns"], goal, True, "ns")
+        target(f"speedup_vs_scipy_sample_{m}", r["random_sample"]["speedup_vs_scipy_hybr"], TARGET_SCIPY_FACTOR,
+               False, "x", note="scipy hybr converges on 0% of the paper case; the random sample is the fair ratio")  # fmt: skip
+        target(f"api_single_call_{m}", r["api_single_call_us"], TARGET_API_US, True, "us")
+        target(f"tracking_updates_{m}", r["tracking"]["updates_mean"], TARGET_TRACKING_UPDATES, True, "updates")
+    target("throughput_fastest", fastest["random_sample"]["throughput_per_second"], TARGET_THROUGHPUT, False,
+           "solves/s", method=fastest["method"])  # fmt: skip
     out = {
         "machine": {
             "cpu_model": cpu_model(), "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
@@ -167,6 +288,7 @@ def main() -> int:
             "load_average": os.getloadavg(), "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),
         },
         "timer_overhead_ns": float(T.timer_overhead_ticks(10_000)) / hz * 1e9,
+        "scalar_fma_peak": peak,
         "scipy_hybr": {
             "paper_case_latency_median_ns": sc_case, "paper_case_converged_share": sc_case_conv,
             "random_sample_latency_median_ns": sc_samp, "random_sample_converged_share": sc_samp_conv,
@@ -179,30 +301,25 @@ def main() -> int:
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=2, sort_keys=True, default=float) + "\n")
     print(f"machine: {out['machine']['cpu_model']}, {out['machine']['cores']} cores, load {os.getloadavg()[0]:.2f}")
-    hdr = f"{'method':14s} {'case ns':>9s} {'its':>4s} {'flop/it':>7s} {'GF/s':>5s} {'sample ns':>9s} {'conv':>5s} {'solves/s':>10s} {'x scipy':>8s}"
+    print(f"scalar FMA peak (measured, one core): {peak['gflops']:.2f} GFLOP/s")
+    hdr = (f"{'method':14s} {'case ns':>9s} {'its':>4s} {'flop/it':>7s} {'GF/s':>5s} {'%peak':>5s} {'sample ns':>9s} "
+           f"{'conv':>5s} {'solves/s':>10s} {'x scipy':>8s} {'API us':>7s} {'API/s':>9s} {'trk upd':>7s} {'trk ns':>7s}")  # fmt: skip
     print(hdr)
     for r in rows:
-        c, s_ = r["paper_case"], r["random_sample"]
+        c, s_, t_ = r["paper_case"], r["random_sample"], r["tracking"]
         print(
             f"{r['method']:14s} {c['latency_median_ns']:9.0f} {c['iterations']:4.0f} {c['flops_per_iteration']:7d} "
-            f"{c['gflops_achieved']:5.2f} {s_['latency_median_ns']:9.0f} {s_['converged_share']:5.2f} "
-            f"{s_['throughput_per_second']:10.3g} {s_['speedup_vs_scipy_hybr']:8.1f}"
+            f"{c['gflops_achieved']:5.2f} {100 * c['share_of_scalar_fma_peak']:5.1f} {s_['latency_median_ns']:9.0f} "
+            f"{s_['converged_share']:5.2f} {s_['throughput_per_second']:10.3g} {s_['speedup_vs_scipy_hybr']:8.1f} "
+            f"{r['api_single_call_us']:7.1f} {r['api_batch_per_second']:9.3g} {t_['updates_mean']:7.2f} "
+            f"{t_['kernel_ns_per_solve']:7.0f}"
         )
     print(
         f"scipy root(hybr): paper case {sc_case:.0f} ns (converged {sc_case_conv:.0%}), sample {sc_samp:.0f} ns (converged {sc_samp_conv:.0%})"
     )
     for k, v in targets.items():
-        extra = (
-            ""
-            if v["met"]
-            else "  MISSED"
-            + (
-                f" by x{v['missed_by_factor']:.2f}"
-                if "missed_by_factor" in v
-                else f" ({v['measured']:.1f} < {v['target']:.0f})"
-            )
-        )
-        print(f"target {k}: {'met' if v['met'] else 'not met'}{extra}")
+        verdict = "met" if v["met"] else f"MISSED by x{v['missed_by_factor']:.2f}"
+        print(f"target {k}: {v['measured']:.4g} {v['unit']} vs {v['target']:.4g}: {verdict}")
     print(f"wrote {args.out}")
     return 0
 

@@ -45,6 +45,7 @@ timing:                     # fk_timing stage (claim F4)
 
 claims:
   registry: config/claims.yaml
+  errata: config/errata.yaml   # alternative readings, each re-decided by the stages (results/claims/errata.csv)
 
 singularity:                # Sec. 5, Eqs. 47-50, Figs. 12-13 (keys described in the schema)
   geometries: [paper_table, paper_formula, control]   # exact polynomials for these joint sets
@@ -93,3 +94,14 @@ design:                     # design_study stage, beyond the paper (issue 9; key
   round_mm: 0.01            # recommended joints rounded to this, mm
   conditioning_map: {resolution: 61, position_mm: 20, orientation_deg: 12}
   timing: {n_chunks: 4, poses_per_chunk: 2500, paper_case_repeats: 2000}
+
+reach:                      # workspace stage, beyond the paper (issue 17; keys described in the schema)
+  position: {base: 8, max_depth: 10, rel_gap: 0.02, max_cells: 2000000}      # constant-orientation volume, mm^3
+  orientation: {base: 8, max_depth: 12, rel_gap: 0.1, max_cells: 2000000}    # rotation-vector volume, deg^3
+  capability: {n_axes: 2000, step_deg: 0.25, max_deg: 90, bisections: 30}    # psi*, Fibonacci axes
+  grid_resolution: 61       # nodes per axis of the conditioning grids (singularity-free shares, figures)
+
+assembly_modes:             # every pose with the same leg lengths, beyond the paper (issue 14; keys in the schema)
+  layouts: [paper_table, paper_formula, recommended]
+  n_chunks: 4               # shards per layout: the first poses of timing chunks 0..n_chunks-1 (<= timing.n_chunks)
+  poses_per_chunk: 50

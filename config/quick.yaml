@@ -23,3 +23,11 @@ design:
   workspace_samples: 50
   conditioning_map: {resolution: 21, position_mm: 20, orientation_deg: 12}
   timing: {n_chunks: 2, poses_per_chunk: 100, paper_case_repeats: 200}
+reach:
+  position: {rel_gap: 0.2, max_cells: 100000}
+  orientation: {rel_gap: 0.4, max_cells: 50000}
+  capability: {n_axes: 300, step_deg: 1.0, max_deg: 45, bisections: 12}
+  grid_resolution: 21
+assembly_modes:
+  n_chunks: 1
+  poses_per_chunk: 4

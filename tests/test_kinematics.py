@@ -118,7 +118,7 @@ def test_bad_arguments_raise_one_line_errors(paper_geometry):
     P, R = np.array([0.0, 0.0, 100.0]), np.eye(3)
     with pytest.raises(ValueError, match="rows must be one of unit, leg, scaled"):
         line_jacobian(paper_geometry, P, R, "normalised")
-    with pytest.raises(ValueError, match="geometry must be an isolator.geometry.Geometry"):
+    with pytest.raises(TypeError, match="geometry must be a Geometry"):
         line_jacobian("paper_table", P, R)
     with pytest.raises(ValueError, match="R must be a rotation"):
         condition_number(paper_geometry, P, 2 * R)

@@ -101,3 +101,18 @@ def test_draw_poses_rejects_bad_options(kwargs, match):
         draw_poses(np.random.default_rng(0), args.pop("n"), args.pop("position_box"), args.pop("orientation_bound_deg"), **args)
     # a rotation-vector cube may reach 180 degrees
     assert draw_poses(np.random.default_rng(0), 3, BOX, 120.0, orientation="rotation_vector").R.shape == (3, 3, 3)
+
+
+def test_fibonacci_directions_unit_spread_and_as_the_margins_had_them():
+    import math
+
+    from isolator.workspace import fibonacci_directions
+
+    U = fibonacci_directions(500)
+    np.testing.assert_allclose(np.linalg.norm(U, axis=1), 1.0, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(U.mean(axis=0), 0.0, atol=2e-3)  # evenly spread: no preferred direction
+    k = np.arange(60) + 0.5  # the formula the singular margins used before it had one home
+    z = 1 - 2 * k / 60
+    old = np.column_stack([np.sqrt(1 - z * z) * np.cos(math.pi * (3 - math.sqrt(5)) * k),
+                           np.sqrt(1 - z * z) * np.sin(math.pi * (3 - math.sqrt(5)) * k), z])
+    assert np.array_equal(fibonacci_directions(60), old)

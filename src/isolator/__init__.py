@@ -26,8 +26,12 @@ _WHERE = {
     "load_geometry": "geometry",
     "leg_lengths": "kinematics",
     "forward_kinematics": "fk.reference",
+    "forward_kinematics_batch": "fk.batch",
+    "FKBatch": "fk.batch",
     "FKResult": "fk.result",
     "TerminationCondition": "fk.result",
+    "assembly_modes": "fk.homotopy",
+    "AssemblyModes": "fk.homotopy",
 }
 
 

@@ -33,6 +33,9 @@ ALL = "*whole file*"
 VOLATILE: dict[str, str | frozenset[str]] = {
     # the report embeds the provenance (git commit, date, package versions, host) and the notebooks
     "results/report/index.html": ALL,
+    # its print: the PDF carries a creation date and the same provenance, which its page counts measure too
+    "results/report/report.pdf": ALL,
+    "results/report/report_pages.json": frozenset({"pages", "main_pages", "within_limits"}),
     # executed notebooks carry papermill's start/end times and durations in their metadata
     "results/notebooks/*.ipynb": ALL,
     # timing columns/keys of any table or JSON file (fk_timing chunks and merges, benchmarks), also
@@ -66,7 +69,7 @@ VOLATILE: dict[str, str | frozenset[str]] = {
     "results/figures/*.svg": frozenset({r"re:<dc:date>[^<]*</dc:date>"}),
     # the ledger rows of the timing claims (F1-F3 state times in ms): their evidence and error quote
     # our measured times; `column@keycolumn=value-glob` makes a column volatile in matching rows only
-    "results/*/claims.csv": frozenset({"evidence@id=F[1234]", "abs_error@id=F[1234]"}),
+    "results/*/claims.csv": frozenset({"evidence@id=F[1234]", "abs_error@id=F[1234]", "error_under@id=F[1234]"}),
     # fk_timing: the F4 verdict quotes measured times and ratios (its numeric keys are time_*); the
     # timing figure plots them; the benchmarks are measurements as a whole
     "results/timing/verdicts.json": frozenset({"evidence", "abs_error"}),

@@ -40,6 +40,7 @@ if TYPE_CHECKING:  # pragma: no cover
     import sympy as sp
 
 __all__ = [
+    "check_geometry",
     "Geometry",
     "PAPER_TABLE_A",
     "PAPER_TABLE_B",
@@ -446,10 +447,7 @@ def _from_mapping(spec: Mapping[str, Any]) -> Geometry:
     return Geometry(label, a, b, **dims)
 
 
-# ---------------------------------------------------------------------------------------------
 # parameterised joint layouts (issue 9)
-# ---------------------------------------------------------------------------------------------
-
 #: Angular positions (degrees, about +z from +x) of the three pair axes of :func:`layout_family`.
 FAMILY_AXES_DEG = (-60.0, 60.0, 180.0)
 
@@ -589,3 +587,12 @@ def paper_family_parameters() -> tuple[float, float]:
     Zheng et al. (2023), Sec. 2.2.
     """
     return 30.0, 30.0
+
+
+def check_geometry(geometry: Any) -> Geometry:
+    """``geometry`` if it is a parsed :class:`Geometry` (never a name or mapping), else a one-line TypeError."""
+    if not isinstance(geometry, Geometry):
+        raise TypeError(
+            f"geometry must be a Geometry (use isolator.load_geometry first); got {type(geometry).__name__}"
+        )
+    return geometry

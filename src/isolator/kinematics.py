@@ -45,7 +45,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import check_choice
-from .geometry import Geometry, load_geometry
+from .geometry import Geometry, check_geometry, load_geometry
 from .quaternion import pose_from_dual_quaternion
 
 FloatArray = NDArray[np.float64]
@@ -178,17 +178,10 @@ def leg_lengths_from_dual_quaternion(geometry: Geometry | str, x: ArrayLike) -> 
     return leg_lengths(geometry, P, R)
 
 
-def _check_geometry(geometry: Geometry) -> Geometry:
-    if not isinstance(geometry, Geometry):
-        raise ValueError(
-            f"geometry must be an isolator.geometry.Geometry (see load_geometry); got {type(geometry).__name__}"
-        )
-    return geometry
-
 
 def platform_radius(geometry: Geometry) -> float:
     """``r = max_i |a_i|``, mm: the length that scales the moment columns of the ``"scaled"`` line Jacobian."""
-    return float(np.max(np.linalg.norm(_check_geometry(geometry).a, axis=1)))
+    return float(np.max(np.linalg.norm(check_geometry(geometry).a, axis=1)))
 
 
 def line_jacobian(geometry: Geometry, P: ArrayLike, R: ArrayLike, rows: str = "unit") -> FloatArray:
@@ -224,7 +217,7 @@ def line_jacobian(geometry: Geometry, P: ArrayLike, R: ArrayLike, rows: str = "u
     ----------
     Zheng et al. (2023), Eqs. 46, 47.
     """
-    _check_geometry(geometry)
+    check_geometry(geometry)
     check_choice(rows, "rows", LINE_JACOBIAN_ROWS)
     P, R = check_pose(P, R)
     Ra = np.einsum("...jk,ik->...ij", R, geometry.a)

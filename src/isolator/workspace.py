@@ -48,6 +48,7 @@ __all__ = [
     "PoseSample",
     "chunk_rng",
     "draw_poses",
+    "fibonacci_directions",
     "quaternion_from_rotvec_deg",
     "sample_poses",
     "jacobian_condition",
@@ -441,3 +442,16 @@ def euler_guess_from_dual_quaternion(x0: ArrayLike) -> FloatArray:
     """``y_0 = (P, alpha, beta, gamma)`` (mm, radians, Eq. 17) of dual-quaternion guesses (n, 8) -> (n, 6)."""
     P0, R0 = pose_from_dual_quaternion(np.asarray(x0, dtype=float))
     return np.concatenate([P0, euler_from_rotation(R0)], axis=-1)
+
+
+def fibonacci_directions(n: int) -> FloatArray:
+    """``n`` unit vectors of the Fibonacci (golden-angle) sphere, shape (n, 3), deterministic.
+
+    The one set of directions of the code: the singular margins (position directions, rotation axes)
+    and the orientation capability (rotation axes) scan it.
+    """
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    r = np.sqrt(1.0 - z * z)
+    t = np.pi * (3.0 - np.sqrt(5.0)) * k
+    return np.stack([r * np.cos(t), r * np.sin(t), z], axis=1)

@@ -33,8 +33,8 @@ RTOL_SAMPLE = {"newton_dq": 1e-10, "newton_euler": 1e-10, "broyden": 1e-8, "broy
 
 
 def _compare(method, lengths, x0, rtol):
-    ref = forward_kinematics(G, lengths, x0, method=method)
-    com = forward_kinematics(G, lengths, x0, method=method, backend="numba")
+    ref = forward_kinematics(G, lengths, x0, method=method, trace=True)
+    com = forward_kinematics(G, lengths, x0, method=method, backend="numba", trace=True)
     assert (com.iterations, com.status) == (ref.iterations, ref.status)
     a, b = ref.native_iterates, com.native_iterates
     assert a.shape == b.shape

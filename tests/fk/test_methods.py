@@ -14,7 +14,10 @@ from ..conftest import ROOT
 
 
 def test_registry_is_consistent():
-    assert M.METHODS == tuple(M.REGISTRY) and len(set(M.METHODS)) == len(M.METHODS)
+    assert M.ALL_METHODS == tuple(M.REGISTRY) and len(set(M.ALL_METHODS)) == len(M.ALL_METHODS)
+    # the iterative methods (traces, timing); all_modes (homotopy, issue 14) is only in ALL_METHODS
+    assert M.METHODS == tuple(m for m in M.REGISTRY if M.REGISTRY[m].iterative)
+    assert set(M.ALL_METHODS) - set(M.METHODS) == {"all_modes"}
     assert sorted(M.METHOD_CODES.values()) == list(range(len(M.COMPILED_METHODS)))
     assert {m.name for m in M.REGISTRY.values() if m.compiled} == set(M.COMPILED_METHODS)
     assert {m: M.REGISTRY[m].claim for m in M.METHODS if M.REGISTRY[m].claim} == {
@@ -42,7 +45,7 @@ def test_config_schema_lists_the_compiled_methods():
 
 def test_cli_choices_are_the_registry():
     fk = next(a for a in cli.build_parser()._subparsers._group_actions[0].choices["fk"]._actions if a.dest == "method")
-    assert tuple(fk.choices) == M.METHODS
+    assert tuple(fk.choices) == M.ALL_METHODS
 
 
 def test_no_other_list_of_method_names():

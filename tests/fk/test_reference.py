@@ -70,14 +70,14 @@ def test_ik_fk_round_trip(method):
 def test_paper_case_outcomes():
     """Sec. 4.3: the outcome recorded in the ledger (F1 not reproduced, F2 = 7, F3 = 9 != 10)."""
     R, lengths = _case(TEST_P, TEST_EULER)
-    bp = forward_kinematics(G, lengths, None, method="broyden_paper", tol=1e-4, max_iter=100)
+    bp = forward_kinematics(G, lengths, None, method="broyden_paper", tol=1e-4, max_iter=100, trace=True)
     assert not bp.converged and bp.status == "max_iter" and bp.iterations == 100
     # Eq. 40 stalls at a fixed point that is not a solution
     assert bp.residual_history[-1] > 1e3
     assert np.ptp(bp.residual_history[-20:]) < 1e-6 * bp.residual_history[-1]
     assert np.all(np.isfinite(bp.P)) and np.all(np.isfinite(bp.R))
     ne = forward_kinematics(G, lengths, None, method="newton_euler")
-    nd = forward_kinematics(G, lengths, None, method="newton_dq")
+    nd = forward_kinematics(G, lengths, None, method="newton_dq", trace=True)
     assert ne.converged and ne.iterations == 7
     assert nd.converged and nd.iterations == 9
     # independent route: IK of the FK answer

@@ -53,3 +53,18 @@ def test_traces_are_the_compiled_drivers(out):
 def test_unknown_method_rejected():
     with pytest.raises(ValueError, match="method"):
         run("paper_table", TEST_POSE, GUESS, 1e-4, 100, {}, methods=("newton_dq", "bisection"))
+
+
+def test_certificates_table(out):
+    """results/fk/certificates.csv: every converged answer of the paper's case is certified and is the test pose."""
+    from isolator.stages.fk_convergence import CERTIFICATE_COLUMNS
+
+    cert = out["certificates"].set_index("method")
+    assert tuple(out["certificates"].columns) == CERTIFICATE_COLUMNS and tuple(cert.index) == METHODS
+    conv = out["convergence"].set_index("method")
+    assert (cert.converged == conv.converged).all()
+    assert (cert.certified == (conv.converged & (cert.h <= 0.5))).all()
+    ok = cert[cert.certified]
+    assert set(ok.index) == {"broyden", "newton_dq", "newton_euler"} and ok.is_test_pose.all()
+    assert (ok.distance_to_test_pose <= ok.existence_radius).all() and (ok.unique_radius_mm > 1.0).all()
+    assert (cert[~cert.certified].unique_radius_mm == 0.0).all()

@@ -256,3 +256,85 @@ sections:
         notes:
           - >-
             Fig. 13 redrawn for the recommended layout: the orientation-singular loci at the same four positions.
+
+  - id: assembly_modes
+    title: How many poses share these leg lengths?
+    paper: >-
+      not in the paper: every assembly mode of the forward kinematics of Eq. 32 by homotopy continuation, on the
+      table, formula and recommended layouts, and what the paper's Newton-type solvers return among them
+    claims: []
+    notebook: results/notebooks/assembly_modes.ipynb
+    tables:
+      - path: results/assembly_modes/summary.csv
+        caption: >-
+          Per layout: sampled poses, paths of the start system, finite and real modes per leg vector, failed and
+          singular paths, share of poses whose true pose is among the real modes, distance to the nearest other real
+          mode (results/assembly_modes/summary.csv)
+      - path: results/assembly_modes/paper_case.csv
+        caption: >-
+          Every real mode of the paper's test case (Sec. 4.3) on each layout, with its certificate and the solvers
+          that reach it from the paper's initial guess (results/assembly_modes/paper_case.csv)
+        columns: [layout, mode, P_x_mm, P_y_mm, P_z_mm, alpha_deg, beta_deg, gamma_deg, is_test_pose, condition, certified, unique_radius_mm, newton_from_paper_guess, n_complex, n_real]
+    figures:
+      - id: modes
+        number: null
+        caption: null
+        claims: []
+        image: results/figures/modes.png
+        tables:
+          - path: results/assembly_modes/shares.csv
+            caption: >-
+              Share of the converged answers of each solver and guess that are the true pose, another real mode,
+              a certified point that is no mode found, or uncertified (results/assembly_modes/shares.csv)
+        notes:
+          - >-
+            The paper returns one root from one guess and does not discuss assembly modes. The formula layout is
+            architecture-singular (claim Y5's evidence): its poses with given leg lengths are not isolated, so it has
+            no modes to count and its rows say so.
+
+  - id: workspace
+    title: How far can the isolator move?
+    paper: >-
+      not in the paper: its Sec. 6 and Conclusion 3 leave "the size of the orientation space" to further research and
+      state that a non-singular orientation space exists near the orientation origin (claim Y4, decided in the
+      singularity section); here the reachable workspace under the leg stroke of Sec. 4.1, its singularity-free part
+      and the orientation capability, for the table, formula and recommended layouts
+    claims: []
+    notebook: results/notebooks/workspace.ipynb
+    tables:
+      - path: results/workspace/origin.csv
+        caption: >-
+          What the workspace numbers say about the paper's orientation origin, per layout and position: the inverse
+          condition number at the origin, the orientation capability psi* (certified lower bound and upper bound) and
+          its singularity-free part, and the finding computed from them, beside claim Y4's verdict
+          (results/workspace/origin.csv)
+      - path: results/workspace/summary.csv
+        caption: >-
+          Volumes of the constant-orientation workspace (mm^3, certified bounds ci_low/ci_high from cell subdivision)
+          and of the orientation workspace (deg^3), the orientation capability and the share of each workspace in the
+          singularity-free component of the pose (results/workspace/summary.csv)
+        columns: [geometry, kind, orientation_deg, position_mm, volume_mm3, ci_low_mm3, ci_high_mm3, volume_deg3,
+                  ci_low_deg3, ci_high_deg3, capability_low_deg, capability_deg, singular_free_capability_deg,
+                  singular_free_share, z_min_mm, z_max_mm]
+    figures:
+      - id: workspace
+        number: null
+        caption: null
+        claims: []
+        image: results/figures/workspace.png
+        notes:
+          - >-
+            Our study, not the paper's. Sections of the constant-orientation workspace (every leg in its stroke) through
+            the pose's position, coloured by the inverse condition number of the scaled line Jacobian; black nodes are
+            singular, the red outline is the singularity-free component of the pose (determinant of one sign, flood
+            fill on the grid). The recommended layout has its own stroke (results/design/recommended.yaml).
+      - id: orientation_capability
+        number: null
+        caption: null
+        claims: []
+        image: results/figures/orientation_capability.png
+        notes:
+          - >-
+            Per axis, the first rotation angle with a leg out of its stroke; the capability psi* is the minimum over
+            the axes, an upper bound, with a certified lower bound from the stroke margins, the scan step and the
+            axes' covering radius. Right: the orientation workspace's section phi_z = 0 in rotation-vector coordinates.

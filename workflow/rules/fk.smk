@@ -15,6 +15,7 @@ rule fk_convergence:
         ),
         operations="results/fk/operation_counts.csv",
         eq40_checks="results/fk/eq40_checks.csv",
+        certificates="results/fk/certificates.csv",
         verdicts="results/fk/verdicts.json",
     log:
         "logs/fk/fk_convergence.log",
@@ -67,6 +68,7 @@ rule fig09_11:
 FINAL_TARGETS.extend(
     expand("results/fk/trace_{method}.csv", method=FK_METHODS)
     + ["results/fk/convergence.csv", "results/fk/operation_counts.csv", "results/fk/eq40_checks.csv"]
+    + ["results/fk/certificates.csv"]
     + [f"results/figures/fig{n}.{ext}" for n in ("09", "10", "11") for ext in ("png", "svg")]
 )
 VERDICT_FILES.append("results/fk/verdicts.json")

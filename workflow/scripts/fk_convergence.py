@@ -15,7 +15,7 @@ out = fk_convergence.run(
 )  # fmt: skip
 for path in sm.output.traces:
     write_csv(path, out["traces"][Path(path).stem.removeprefix("trace_")])
-for key in ("convergence", "operations", "eq40_checks"):
+for key in ("convergence", "operations", "eq40_checks", "certificates"):
     write_csv(getattr(sm.output, key), out[key])
 write_verdicts(sm.output.verdicts, out["verdicts"])
 for row in out["convergence"].itertuples():

@@ -45,6 +45,9 @@ __all__ = [
     "solve_one",
     "solve_batch",
     "solve_traced",
+    "solve_untraced",
+    "solve_many",
+    "solve_sequence",
 ]
 
 #: Length of the float64 work buffer of the driver: three 8 x 8 matrices, eight 8-vectors.
@@ -537,3 +540,75 @@ def solve_traced(
     )  # fmt: skip
     it = int(it)
     return it, int(st), trace[: it + 1, :n].copy(), trace[: it + 1, n].copy()
+
+
+# ---------------------------------------------------------------------------------------------
+# the lean API (``forward_kinematics(trace=False)``) and the batch (``forward_kinematics_batch``)
+# ---------------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _solve_opts(method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out, work):  # type: ignore[no-untyped-def]
+    """:func:`solve_one` with the ``broyden`` options ``restart_after``, ``skip_tol`` passed through."""
+    no_trace = work[:0].reshape((0, 9))  # untraced drivers never touch it
+    args = (Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out, work, no_trace)
+    if method == _NEWTON_DQ:
+        return _drive_newton_dq(*args)
+    if method == _BROYDEN:
+        return _drive_broyden(*args)
+    if method == _BROYDEN_PAPER:
+        return _drive_broyden_paper(*args)
+    return _drive_newton_euler(*args)
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def solve_many(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_after, skip_tol, n_blocks, out, iters, status, res):  # type: ignore[no-untyped-def]
+    """Every pose from its own ``X0[p]``, ``prange`` over ``n_blocks`` contiguous blocks of poses."""
+    n = X0.shape[0]
+    for blk in prange(n_blocks):
+        work = np.empty(WORK_SIZE)
+        lo = blk * n // n_blocks
+        hi = (blk + 1) * n // n_blocks
+        for p in range(lo, hi):
+            it, st, r = _solve_opts(
+                method, Q, Cs[p], a, b, L[p], X0[p], f_tol, max_iter, x_max, restart_after, skip_tol, out[p], work
+            )
+            iters[p] = it
+            status[p] = st
+            res[p] = r
+
+
+@njit(cache=True, error_model="numpy")
+def solve_sequence(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_after, skip_tol, out, iters, status, res):  # type: ignore[no-untyped-def]
+    """A trajectory, in order: pose ``p`` starts from the answer of pose ``p - 1`` when that one passed the
+    residual test, else from its own ``X0[p]`` (pose 0 always from ``X0[0]``)."""
+    work = np.empty(WORK_SIZE)
+    x0 = np.empty(X0.shape[1])
+    for p in range(X0.shape[0]):
+        if p > 0 and status[p - 1] == M.STATUS_CONVERGED:
+            for i in range(x0.shape[0]):
+                x0[i] = out[p - 1, i]
+        else:
+            for i in range(x0.shape[0]):
+                x0[i] = X0[p, i]
+        it, st, r = _solve_opts(
+            method, Q, Cs[p], a, b, L[p], x0, f_tol, max_iter, x_max, restart_after, skip_tol, out[p], work
+        )
+        iters[p] = it
+        status[p] = st
+        res[p] = r
+
+
+def solve_untraced(
+    method: str, Q: FloatArray, C: FloatArray, a: FloatArray, b: FloatArray, lengths: FloatArray, x0: FloatArray,
+    f_tol: float, max_iter: int, x_max: float, restart_after: int = 1, skip_tol: float = 1e-12,
+) -> tuple[int, int, FloatArray, float]:
+    """One compiled solve without a trace (``forward_kinematics(backend="numba", trace=False)``).
+
+    Arguments as :func:`solve_traced`, already validated and contiguous float64 (no checks here: this is the
+    hot path of the lean API). Returns ``(iterations, status, x_returned, max|f| at it)``.
+    """
+    out = np.empty(x0.shape[0])
+    it, st, r = _solve_opts(
+        M.METHOD_CODES[method], Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol,
+        out, np.empty(WORK_SIZE),
+    )  # fmt: skip
+    return int(it), int(st), out, float(r)

@@ -1,9 +1,10 @@
 """The registry of the forward-kinematics methods: the one list of their names, and the status codes.
 
-Every other place derives from :data:`REGISTRY`: the public API's ``method`` choices, the CLI, the
-fk_convergence stage (one trace per method), the timing study and the benchmark (the methods with a
-compiled driver, :data:`COMPILED_METHODS`), and the config schema's ``timing.methods`` (a test checks
-that its enum equals :data:`COMPILED_METHODS`). This module imports nothing heavy (no numba, scipy or
+Every other place derives from :data:`REGISTRY`: the public API's ``method`` choices and the CLI
+(:data:`ALL_METHODS`), the fk_convergence stage (one trace per iterative method, :data:`METHODS`),
+the timing study and the benchmark (the methods with a compiled driver, :data:`COMPILED_METHODS`),
+and the config schema's ``timing.methods`` (a test checks that its enum equals
+:data:`COMPILED_METHODS`). This module imports nothing heavy (no numba, scipy or
 sympy), so a Snakemake rule file may read it at parse time.
 
 Conventions are in ``docs/equations.md``.
@@ -17,6 +18,7 @@ __all__ = [
     "Method",
     "REGISTRY",
     "METHODS",
+    "ALL_METHODS",
     "COMPILED_METHODS",
     "METHOD_CODES",
     "BACKENDS",
@@ -55,6 +57,9 @@ class Method:
         Iterations the paper prints for it (Sec. 4.3-4.4), ``0`` if none.
     paper_time_ms : float
         Time the paper prints for it (Sec. 4.3-4.4), ms, ``0.0`` if none.
+    iterative : bool
+        An iterative solver from one initial guess (traced by the fk_convergence stage); ``False`` for
+        ``all_modes`` (every assembly mode by homotopy continuation, :mod:`isolator.fk.homotopy`).
     """
 
     name: str
@@ -65,6 +70,7 @@ class Method:
     options: tuple[str, ...] = ()
     paper_iterations: int = 0
     paper_time_ms: float = 0.0
+    iterative: bool = True
 
     @property
     def compiled(self) -> bool:
@@ -82,11 +88,14 @@ REGISTRY: dict[str, Method] = {
         Method("newton_euler", "NewtonEuler", "euler", "F2", 3, (), 7, 0.0312),
         Method("scipy_hybr", "scipy_root", "dq"),
         Method("scipy_lm", "scipy_root", "dq"),
+        Method("all_modes", "fk_all_modes", "dq", options=("seed", "cache_dir"), iterative=False),
     )
 }
 
-#: Every method name, in registry order.
-METHODS: tuple[str, ...] = tuple(REGISTRY)
+#: Every iterative method name (one initial guess, one answer), in registry order.
+METHODS: tuple[str, ...] = tuple(m for m in REGISTRY if REGISTRY[m].iterative)
+#: Every ``method`` of :func:`isolator.fk.reference.forward_kinematics` (and the CLI's ``--method``).
+ALL_METHODS: tuple[str, ...] = tuple(REGISTRY)
 #: The methods of the compiled driver, ordered by their code.
 COMPILED_METHODS: tuple[str, ...] = tuple(
     sorted((m for m in METHODS if REGISTRY[m].compiled), key=lambda m: REGISTRY[m].code)
@@ -117,4 +126,4 @@ def method_info(name: str) -> Method:
     """The registry entry of ``name``; a one-line ``ValueError`` listing the methods otherwise."""
     from ..checks import check_choice
 
-    return REGISTRY[check_choice(name, "method", METHODS)]
+    return REGISTRY[check_choice(name, "method", ALL_METHODS)]

@@ -52,6 +52,7 @@ __all__ = [
     "BroydenPaper",
     "Broyden",
     "scipy_root",
+    "fk_all_modes",
     "forward_kinematics",
 ]
 
@@ -309,7 +310,7 @@ class Broyden(Update):
 _NUMBA_OPS = {"backend": "numba: operation counts are recorded by the numpy backend"}
 
 
-def _run_dq(pb: Problem, backend: str, restart_after: int, skip_tol: float) -> FKResult:
+def _run_dq(pb: Problem, backend: str, restart_after: int, skip_tol: float, trace: bool = True) -> FKResult:
     """``newton_dq``, ``broyden_paper`` or ``broyden`` (Eqs. 32-40) on one backend."""
     x0, cond = pb.x0, pb.cond
     if backend == "numba":
@@ -331,10 +332,10 @@ def _run_dq(pb: Problem, backend: str, restart_after: int, skip_tol: float) -> F
     if isinstance(upd, Broyden):
         ops.update(restarts=upd.restarts, skipped_updates=upd.skipped)
     arr = np.asarray(its_l)
-    return finish(pb, arr, arr, np.asarray(hist_l), n_it, status, ops, backend)
+    return finish(pb, arr, arr, np.asarray(hist_l), n_it, status, ops, backend, trace=trace)
 
 
-def _run_euler(pb: Problem, backend: str) -> FKResult:
+def _run_euler(pb: Problem, backend: str, trace: bool = True) -> FKResult:
     """``newton_euler`` (Sec. 4.4): ``x0`` converted to ``y_0`` by Eqs. 20, 21 and the inverse of Eq. 17."""
     g, cond = pb.g, pb.cond
     P0, R0 = pose_from_dual_quaternion(pb.x0)
@@ -351,11 +352,12 @@ def _run_euler(pb: Problem, backend: str) -> FKResult:
             NewtonEuler(g), lambda y: euler_leg_residual(g, pb.lengths, y), y0, cond
         )
         hist, its = np.asarray(hist_l), np.asarray(its_l)
-    its = its[: n_it + 1]
+    its = its[: n_it + 1] if trace else its[n_it : n_it + 1]
+    hist = hist if trace else hist[n_it : n_it + 1]
     dq = np.array([dual_quaternion_from_pose(y[:3], rotation_from_euler(y[3:])) for y in its])
-    y = its[n_it]
+    y = its[-1]
     pose = (np.array(y[:3]), rotation_from_euler(y[3:]))
-    return finish(pb, dq, its, hist, n_it, status, ops, backend, pose=pose)
+    return finish(pb, dq, its, hist, n_it, status, ops, backend, pose=pose, trace=trace)
 
 
 def scipy_root(pb: Problem, method: str = "hybr") -> FKResult:
@@ -410,12 +412,40 @@ def scipy_root(pb: Problem, method: str = "hybr") -> FKResult:
     return finish(pb, its, its, hist, len(its) - 1, status, ops, "scipy", note=note)
 
 
+def fk_all_modes(pb: Problem, **options: Any) -> FKResult:
+    """``method="all_modes"``: every assembly mode by homotopy continuation, then the real mode nearest ``x0``.
+
+    The update rule of this non-iterative method is :func:`isolator.fk.homotopy.fk_all_modes` (imported on
+    first use: numba is not loaded by this module). References: Zheng et al. (2023), Eqs. 32, 46.
+    """
+    from .homotopy import fk_all_modes as _all_modes
+
+    return _all_modes(pb, **options)
+
+
 # ---------------------------------------------------------------------------------------------
 # the public entry point
 # ---------------------------------------------------------------------------------------------
+_PAPER_X0: list[FloatArray] = []  # paper_initial_guess(), computed once
+
+
+def _check_lengths(lengths: ArrayLike) -> FloatArray:
+    """``check_array(lengths, "lengths", (6,), positive=True, unit="mm")``, with a fast path for a float64 (6,) array."""
+    if type(lengths) is np.ndarray and lengths.dtype == np.float64 and lengths.shape == (6,):
+        if all(0.0 < v < math.inf for v in lengths.tolist()):  # NaN fails both tests
+            return lengths
+    return check_array(lengths, "lengths", (6,), positive=True, unit="mm")
+
+
 def _check_x0(x0: ArrayLike | None) -> FloatArray:
     if x0 is None:
-        return paper_initial_guess()
+        if not _PAPER_X0:
+            _PAPER_X0.append(paper_initial_guess())
+        return _PAPER_X0[0].copy()
+    if type(x0) is np.ndarray and x0.dtype == np.float64 and x0.shape == (8,):
+        t = x0.tolist()
+        if all(-math.inf < v < math.inf for v in t) and any(t[:4]):
+            return x0
     arr = check_array(x0, "x0 (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)", (8,))
     if not np.any(arr[:4]):
         raise ValueError("x0 must have a nonzero real part q_r")
@@ -446,6 +476,7 @@ def forward_kinematics(
     *,
     leg_tol: float = 1e-2,
     backend: str = "numpy",
+    trace: bool = False,
     **options: Any,
 ) -> FKResult:
     r"""Platform pose from six leg lengths (forward kinematics, Sec. 3.4, Eqs. 32-40).
@@ -475,7 +506,15 @@ def forward_kinematics(
         ``scipy_*``.
     **options
         Options of the method (:attr:`isolator.fk.methods.Method.options`): for ``broyden``,
-        ``restart_after`` (int, default 1) and ``skip_tol`` (float, default 1e-12), see :class:`Broyden`.
+        ``restart_after`` (int, default 1) and ``skip_tol`` (float, default 1e-12), see :class:`Broyden`;
+        for ``all_modes`` (every assembly mode by homotopy continuation, then the real mode nearest
+        ``x0``: :func:`isolator.fk.homotopy.fk_all_modes`), ``seed`` and ``cache_dir`` of the start system.
+    trace : bool
+        ``False`` (default, the lean call a controller makes): the result's ``residual_history``,
+        ``iterates``, ``native_iterates`` and ``dq_residual_history`` hold only the returned iterate, and
+        with ``backend="numba"`` no trace is recorded at all. ``True``: every iterate (Figs. 9-11).
+        Verification (IK check, certificate) is the same either way. ``scipy_*`` and ``all_modes`` always
+        record every point.
 
     Returns
     -------
@@ -494,7 +533,9 @@ def forward_kinematics(
     info = M.method_info(method)
     check_keys(options, info.options, f"forward_kinematics(method={method!r})")
     check_choice(backend, "backend", M.BACKENDS)
-    lengths = check_array(lengths, "lengths", (6,), positive=True, unit="mm")
+    if not isinstance(trace, (bool, np.bool_)):
+        raise ValueError(f"trace must be True or False; got {trace!r}")
+    lengths = _check_lengths(lengths)
     x0 = _check_x0(x0)
     try:
         cond = TerminationCondition(f_tol=tol, max_iter=max_iter, leg_tol=leg_tol)
@@ -503,10 +544,17 @@ def forward_kinematics(
         raise ValueError(msg) from None
     restart_after, skip_tol = _broyden_options(options)
     g = load_geometry(geometry)
+    if backend == "numba" and not trace and info.compiled:  # the lean path builds (Q, C) itself
+        from .lean import run_lean
+
+        pb = Problem(method, g, lengths, None, None, x0, cond)  # type: ignore[arg-type]
+        return run_lean(pb, restart_after, skip_tol)
     Q, C = quadratic_system(g, lengths)
     pb = Problem(method, g, lengths, Q, C, x0, cond)
+    if method == "all_modes":
+        return fk_all_modes(pb, **options)
     if method.startswith("scipy_"):
         return scipy_root(pb, method.removeprefix("scipy_"))
     if info.unknowns == "euler":
-        return _run_euler(pb, backend)
-    return _run_dq(pb, backend, restart_after, skip_tol)
+        return _run_euler(pb, backend, bool(trace))
+    return _run_dq(pb, backend, restart_after, skip_tol, bool(trace))

@@ -20,10 +20,11 @@ from ..kinematics import leg_lengths
 from ..model.quadratic import residual
 from ..quaternion import pose_from_dual_quaternion
 from . import methods as M
+from .certificate import Certificate, certify
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["TerminationCondition", "FKResult", "Problem", "finish", "pose_errors"]
+__all__ = ["TerminationCondition", "FKResult", "Problem", "finish", "outcome_message", "pose_errors"]
 
 
 @dataclass(frozen=True)
@@ -85,7 +86,9 @@ class FKResult:
         Number of updates (the returned iterate is ``x_iterations``). For ``scipy_*``: the
         number of residual evaluations after ``x_0`` (``nfev``).
     residual_history : ndarray, shape (iterations + 1,)
-        ``max |f_i|`` of the solver's own residuals at ``x_0 .. x_iterations``. For
+        ``max |f_i|`` of the solver's own residuals at ``x_0 .. x_iterations``; shape ``(1,)`` (the
+        returned iterate only) for ``forward_kinematics(..., trace=False)``, as ``iterates``,
+        ``native_iterates`` and ``dq_residual_history``. For
         ``newton_euler`` these are the rotation-matrix model's residuals; see ``dq_residual_history``.
         For ``scipy_*``: at every point where scipy evaluated ``f``.
     message : str
@@ -106,6 +109,21 @@ class FKResult:
         ``matrix_inversions, linear_solves, f_evaluations, f_evaluations_used_by_update,
         jacobian_evaluations``; plus ``restarts``/``skipped_updates`` for ``broyden``.
     backend : str
+    certified : bool
+        ``converged`` **and** the Kantorovich certificate of ``x`` holds (:func:`isolator.fk.certificate.certify`,
+        Eqs. 32, 35): a root lies within ``certificate.existence_radius`` of ``x`` and no other root nearby.
+        ``False`` for every non-converged result.
+    unique_radius_mm, unique_radius_deg : float
+        Every other pose with these leg lengths is at least this far from ``(P, R)`` in position (mm) or
+        in rotation (degrees); ``0.0`` when not certified.
+    certificate : Certificate or None
+        The certificate of the returned ``x`` (computed also for a non-converged result, whose
+        ``certified`` is nevertheless ``False``); ``None`` only for an :class:`FKResult` built by hand.
+    other_mode_mm, other_mode_deg : float or None
+        ``method="all_modes"`` only: position (mm) and rotation (degrees) distance from ``(P, R)`` to the
+        nearest other real assembly mode with the same leg lengths (``inf`` if there is none).
+    assembly_modes : AssemblyModes or None
+        ``method="all_modes"`` only: every mode found (:func:`isolator.fk.homotopy.assembly_modes`).
     """
 
     x: FloatArray
@@ -123,6 +141,13 @@ class FKResult:
     dq_residual_history: FloatArray = field(default_factory=lambda: np.empty(0))
     operations: dict[str, Any] = field(default_factory=dict)
     backend: str = "numpy"
+    certified: bool = False
+    unique_radius_mm: float = 0.0
+    unique_radius_deg: float = 0.0
+    certificate: Certificate | None = None
+    other_mode_mm: float | None = None
+    other_mode_deg: float | None = None
+    assembly_modes: Any = None
 
 
 def pose_errors(P: ArrayLike, R: ArrayLike, P_ref: ArrayLike, R_ref: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -164,39 +189,10 @@ class Problem:
     cond: TerminationCondition
 
 
-def finish(
-    pb: Problem,
-    iterates_dq: FloatArray,
-    native: FloatArray,
-    hist: FloatArray,
-    iterations: int,
-    status: int | str,
-    ops: dict[str, Any],
-    backend: str,
-    pose: tuple[FloatArray, FloatArray] | None = None,
-    note: str = "",
-) -> FKResult:
-    """The :class:`FKResult` of a run: ``iterates_dq`` (dual quaternions) and ``native`` (the method's unknowns),
-    ``hist`` (``max|f|``), ``status`` (a code of :mod:`isolator.fk.methods` or a string for scipy).
-
-    The pose is decoded from the returned iterate (Eqs. 20, 21) unless ``pose`` is given; ``converged``
-    needs the residual test **and** the IK check of Eq. 46 within ``leg_tol``.
-    """
-    cond = pb.cond
-    x = iterates_dq[iterations]
-    with np.errstate(all="ignore"):
-        dq_hist = np.max(np.abs(residual(pb.Q, pb.C, iterates_dq)), axis=1)
-    decoded = pose if pose is not None else _decode(x)
-    fallback = ""
-    if decoded is None:
-        decoded = _decode(pb.x0)
-        fallback = " The returned iterate has no decodable pose (q_r = 0); P, R are those of x0."
-        x = pb.x0.copy()
-    P, R = decoded
-    try:
-        leg_error = float(np.max(np.abs(leg_lengths(pb.g, P, R) - pb.lengths)))
-    except ValueError:
-        leg_error = math.inf
+def outcome_message(
+    status: int | str, iterations: int, leg_error: float, cond: TerminationCondition, note: str = ""
+) -> tuple[str, str, bool]:
+    """``(status name, message, converged)`` of a run: the residual test's outcome and the IK check (Eq. 46)."""
     name = status if isinstance(status, str) else M.STATUS_NAMES[status]
     if isinstance(status, str):
         text = note
@@ -213,23 +209,79 @@ def finish(
         text += f"; IK check: max leg error {leg_error:.3g} mm <= {cond.leg_tol:g} mm"
     else:
         text += "; NOT converged: P, R are the last finite iterate, not a solution"
+    return name, text, converged
+
+
+def finish(
+    pb: Problem,
+    iterates_dq: FloatArray,
+    native: FloatArray,
+    hist: FloatArray,
+    iterations: int,
+    status: int | str,
+    ops: dict[str, Any],
+    backend: str,
+    pose: tuple[FloatArray, FloatArray] | None = None,
+    note: str = "",
+    certificate: Certificate | None = None,
+    trace: bool = True,
+) -> FKResult:
+    """The :class:`FKResult` of a run: ``iterates_dq`` (dual quaternions) and ``native`` (the method's unknowns),
+    ``hist`` (``max|f|``), ``status`` (a code of :mod:`isolator.fk.methods` or a string for scipy).
+
+    The pose is decoded from the returned iterate (Eqs. 20, 21) unless ``pose`` is given; ``converged``
+    needs the residual test **and** the IK check of Eq. 46 within ``leg_tol``; ``certified`` needs
+    ``converged`` and the Kantorovich certificate of the returned ``x`` on the dual-quaternion system
+    (Eq. 32; for ``newton_euler`` the dual quaternion of its pose), computed here unless ``certificate``
+    (a :class:`~isolator.fk.certificate.Certificate` of that ``x``) is given.
+
+    ``trace=False`` (the lean API): ``iterates_dq``, ``native`` and ``hist`` may hold only the returned
+    iterate (one row, then ``iterations`` still counts the updates); the histories of the result then hold
+    only the returned iterate.
+    """
+    cond = pb.cond
+    last = iterations if len(hist) > iterations else len(hist) - 1
+    if not trace:
+        iterates_dq, native, hist = iterates_dq[last : last + 1], native[last : last + 1], hist[last : last + 1]
+        last = 0
+    x = iterates_dq[last]
+    with np.errstate(all="ignore"):
+        dq_hist = np.max(np.abs(residual(pb.Q, pb.C, iterates_dq)), axis=1)
+    decoded = pose if pose is not None else _decode(x)
+    fallback = ""
+    if decoded is None:
+        decoded = _decode(pb.x0)
+        fallback = " The returned iterate has no decodable pose (q_r = 0); P, R are those of x0."
+        x = pb.x0.copy()
+    P, R = decoded
+    try:
+        leg_error = float(np.max(np.abs(leg_lengths(pb.g, P, R) - pb.lengths)))
+    except ValueError:
+        leg_error = math.inf
+    name, text, converged = outcome_message(status, iterations, leg_error, cond, note)
     text += fallback
     if note and not isinstance(status, str):
         text += f"; {note}"
+    cert = certificate if certificate is not None else certify(pb.g, pb.lengths, x)
+    certified = bool(converged and cert.certified)
     return FKResult(
         x=np.array(x, dtype=float),
         P=np.array(P, dtype=float),
         R=np.array(R, dtype=float),
         converged=converged,
         iterations=int(iterations),
-        residual_history=np.asarray(hist[: iterations + 1], dtype=float),
+        residual_history=np.asarray(hist[: last + 1], dtype=float),
         message=text,
         method=pb.method,
         leg_error=leg_error,
         status=name,
-        iterates=np.asarray(iterates_dq[: iterations + 1], dtype=float),
-        native_iterates=np.asarray(native[: iterations + 1], dtype=float),
-        dq_residual_history=dq_hist[: iterations + 1],
+        iterates=np.asarray(iterates_dq[: last + 1], dtype=float),
+        native_iterates=np.asarray(native[: last + 1], dtype=float),
+        dq_residual_history=dq_hist[: last + 1],
         operations=ops,
         backend=backend,
+        certified=certified,
+        unique_radius_mm=float(cert.unique_radius_mm) if certified else 0.0,
+        unique_radius_deg=float(cert.unique_radius_deg) if certified else 0.0,
+        certificate=cert,
     )

@@ -44,7 +44,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..geometry import Geometry
+from ..geometry import Geometry, check_geometry
 
 FloatArray = NDArray[np.float64]
 
@@ -163,10 +163,7 @@ def quadratic_system(geometry: Geometry, lengths: ArrayLike) -> tuple[FloatArray
     ----------
     Zheng et al. (2023), Eqs. 27, 31, 32.
     """
-    if not isinstance(geometry, Geometry):
-        raise TypeError(
-            f"geometry must be a Geometry (use isolator.load_geometry first); got {type(geometry).__name__}"
-        )
+    check_geometry(geometry)
     g = geometry
     lengths = np.asarray(lengths, dtype=float)
     if lengths.shape != (6,):

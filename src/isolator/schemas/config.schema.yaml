@@ -134,6 +134,46 @@ properties:
         default: [147.1, 172.9]
         description: "[l_min, l_max] of every leg length in mm (Sec. 4.1); poses outside are rejected"
       seed: {type: integer, minimum: 0, default: 20230201, description: "root seed; chunk i uses SeedSequence(seed).spawn(n_chunks)[i]"}
+  reach:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >-
+      workspace stage (issue 17, isolator.reach): certified volumes of the reachable workspace under
+      workspace.leg_range_mm by adaptive cell subdivision, the orientation capability, singularity-free shares.
+      Deterministic (no random numbers)
+    properties:
+      position:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: subdivision of the constant-orientation workspace (mm^3)
+        properties:
+          base: {type: integer, minimum: 1, maximum: 64, default: 8, description: cells per axis at level 0}
+          max_depth: {type: integer, minimum: 0, maximum: 20, default: 10, description: levels of halving}
+          rel_gap: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.02, description: "stop when (upper - lower) <= rel_gap * upper"}
+          max_cells: {type: integer, minimum: 8, maximum: 100000000, default: 2000000, description: stop before a level holds more cells}
+      orientation:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: subdivision of the orientation workspace in rotation-vector coordinates (deg^3; Lipschitz cell test)
+        properties:
+          base: {type: integer, minimum: 1, maximum: 64, default: 8, description: cells per axis at level 0}
+          max_depth: {type: integer, minimum: 0, maximum: 20, default: 12, description: levels of halving}
+          rel_gap: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.1, description: "stop when (upper - lower) <= rel_gap * upper"}
+          max_cells: {type: integer, minimum: 8, maximum: 100000000, default: 2000000, description: stop before a level holds more cells}
+      capability:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: orientation capability psi* (Fibonacci sphere of axes, scan and bisection per axis)
+        properties:
+          n_axes: {type: integer, minimum: 4, maximum: 1000000, default: 2000, description: axes of the Fibonacci sphere}
+          step_deg: {type: number, exclusiveMinimum: 0, default: 0.25, description: scan step in the angle, degrees}
+          max_deg: {type: number, exclusiveMinimum: 0, maximum: 180, default: 90, description: scan limit, degrees}
+          bisections: {type: integer, minimum: 0, maximum: 60, default: 30, description: bisection steps per axis}
+      grid_resolution: {type: integer, minimum: 3, maximum: 401, default: 61, description: "nodes per axis of the conditioning grids (made odd)"}
   timing:
     type: object
     additionalProperties: false
@@ -356,6 +396,21 @@ properties:
           n_chunks: {type: integer, minimum: 1, maximum: 10000, default: 4, description: number of shards}
           poses_per_chunk: {type: integer, minimum: 1, maximum: 10000000, default: 2500, description: poses per shard}
           paper_case_repeats: {type: integer, minimum: 1, maximum: 10000000, default: 2000, description: timed solves of the test case}
+  assembly_modes:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: the assembly_modes stage (issue 14, beyond the paper), every pose with the same leg lengths
+    properties:
+      layouts:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [paper_table, paper_formula, recommended]}
+        default: [paper_table, paper_formula, recommended]
+        description: layouts studied (recommended is the design study's results/design/recommended.yaml)
+      n_chunks: {type: integer, minimum: 1, maximum: 10000, default: 4, description: shards per layout, each the first poses of one timing chunk (at most the timing study's n_chunks)}
+      poses_per_chunk: {type: integer, minimum: 1, maximum: 1000000, default: 50, description: poses per shard}
   claims:
     type: object
     additionalProperties: false
@@ -365,3 +420,7 @@ properties:
         type: string
         default: config/claims.yaml
         description: claims registry with the paper's values (paper values only)
+      errata:
+        type: string
+        default: config/errata.yaml
+        description: errata registry (alternative readings of the paper; each is re-decided by the stages, never asserted)

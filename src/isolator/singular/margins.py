@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..geometry import Geometry
 from ..kinematics import condition_number, is_singular, line_jacobian
 from ..quaternion import quaternion_from_rotation, rotation_from_euler, rotation_from_quaternion
-from ..workspace import draw_poses, quaternion_from_rotvec_deg
+from ..workspace import draw_poses, fibonacci_directions, quaternion_from_rotvec_deg
 from .exact import (
     DET_RELATION_FACTOR,
     ExactGeometry,
@@ -198,14 +198,6 @@ def relation_check(geometries: Sequence[Geometry], n: int, seed: int) -> dict[st
 # ---------------------------------------------------------------------------------------------
 # distances to the singular set (Y3-Y5)
 # ---------------------------------------------------------------------------------------------
-def _fibonacci_sphere(n: int) -> FloatArray:
-    k = np.arange(n) + 0.5
-    z = 1 - 2 * k / n
-    r = np.sqrt(1 - z * z)
-    ph = math.pi * (3 - math.sqrt(5)) * k
-    return np.column_stack([r * np.cos(ph), r * np.sin(ph), z])
-
-
 def _det_line(geometry: Geometry, P: ArrayLike, R: ArrayLike) -> FloatArray:
     return np.linalg.det(line_jacobian(geometry, P, R, "leg"))
 
@@ -225,7 +217,7 @@ def position_margin(geometry: Geometry, R: ArrayLike, P0: ArrayLike, n_direction
     """
     R = np.asarray(R, dtype=float)
     P0 = np.asarray(P0, dtype=float)
-    U = _fibonacci_sphere(n_directions)
+    U = fibonacci_directions(n_directions)
     nodes = 0.5 * t_max * (1 - np.cos(np.pi * (np.arange(7) + 0.5) / 7))
     P = P0 + nodes[None, :, None] * U[:, None, :]
     vals = _det_line(geometry, P, R)
@@ -260,7 +252,7 @@ def rotation_margin(geometry: Geometry, P0: ArrayLike, R: ArrayLike, n_direction
     """
     R = np.asarray(R, dtype=float)
     P0 = np.asarray(P0, dtype=float)
-    U = _fibonacci_sphere(n_directions)
+    U = fibonacci_directions(n_directions)
     psi = np.linspace(0.0, psi_max_deg, steps)
 
     def det_at(angles: FloatArray, axes: FloatArray) -> FloatArray:

@@ -25,9 +25,9 @@ from ..fk.methods import METHODS, REGISTRY
 from ..fk.reference import FKResult, forward_kinematics, paper_initial_guess, pose_errors
 from ..geometry import Geometry, load_geometry
 from ..kinematics import leg_lengths
-from ..ledger import Verdict, paper_value
+from ..ledger import Verdict, paper_value, under_reading
 from ..model.quadratic import jacobian, quadratic_system, residual
-from ..quaternion import euler_from_rotation, pose_from_dual_quaternion, rotation_from_euler
+from ..quaternion import dual_quaternion_from_pose, euler_from_rotation, pose_from_dual_quaternion, rotation_from_euler
 
 FloatArray = NDArray[np.float64]
 
@@ -37,6 +37,8 @@ __all__ = [
     "eq40_consistency",
     "TRACE_COLUMNS",
     "CONVERGENCE_COLUMNS",
+    "CERTIFICATE_COLUMNS",
+    "certificate_table",
 ]
 
 
@@ -137,6 +139,38 @@ CONVERGENCE_COLUMNS = (
     "method", "converged", "iterations", "final_residual", "position_error_mm", "orientation_error_deg",
     "message", "status", "leg_error_mm", "compiled_max_rel_diff",
 )  # fmt: skip
+CERTIFICATE_COLUMNS = (
+    "method", "converged", "certified", "h", "eta", "lipschitz", "existence_radius", "uniqueness_radius",
+    "unique_radius_mm", "unique_radius_deg", "scale_mm", "rounding_margin", "distance_to_test_pose",
+    "is_test_pose", "message",
+)  # fmt: skip
+
+
+def certificate_table(results: Mapping[str, FKResult], x_ref: ArrayLike) -> pd.DataFrame:
+    """One row per method: the Kantorovich certificate of its answer (:func:`isolator.fk.certificate.certify`, Eqs. 32, 35).
+
+    Radii and ``eta`` are in the certificate's scaled frame (lengths / ``scale_mm``);
+    ``distance_to_test_pose`` is ``min |x' -+ x_ref'|`` in that frame and ``is_test_pose`` says whether the
+    test pose's root lies in the certified existence ball (a certified answer with ``is_test_pose`` False
+    is another assembly mode).
+    """
+    x_ref = np.asarray(x_ref, dtype=float)
+    rows = []
+    for m, r in results.items():
+        c = r.certificate
+        d = np.array([1.0] * 4 + [1.0 / c.scale_mm] * 4)
+        dist = float(min(np.linalg.norm(d * (r.x - x_ref)), np.linalg.norm(d * (r.x + x_ref))))
+        rows.append(
+            {
+                "method": m, "converged": r.converged, "certified": r.certified, "h": c.h, "eta": c.eta,
+                "lipschitz": c.lipschitz, "existence_radius": c.existence_radius,
+                "uniqueness_radius": c.uniqueness_radius, "unique_radius_mm": r.unique_radius_mm,
+                "unique_radius_deg": r.unique_radius_deg, "scale_mm": c.scale_mm,
+                "rounding_margin": c.rounding_margin, "distance_to_test_pose": dist,
+                "is_test_pose": bool(r.certified and dist <= c.existence_radius), "message": c.message,
+            }
+        )  # fmt: skip
+    return pd.DataFrame(rows, columns=list(CERTIFICATE_COLUMNS))
 
 
 def trace_table(result: FKResult, P_ref: ArrayLike, R_ref: ArrayLike) -> pd.DataFrame:
@@ -215,7 +249,8 @@ def run(
         ``traces`` (method -> DataFrame, :data:`TRACE_COLUMNS`), ``convergence`` (DataFrame,
         :data:`CONVERGENCE_COLUMNS`), ``operations`` (DataFrame), ``eq40_checks`` (DataFrame),
         ``verdicts`` (list of Verdict for F1, F2, F3, F5), ``results`` (method -> FKResult of the
-        reference), ``compiled`` (method -> FKResult of the compiled driver).
+        reference), ``compiled`` (method -> FKResult of the compiled driver), ``certificates``
+        (DataFrame, :data:`CERTIFICATE_COLUMNS`, :func:`certificate_table`).
 
     References
     ----------
@@ -234,12 +269,12 @@ def run(
     traces: dict[str, Any] = {}
     rows, op_rows = [], []
     for m in methods:
-        res = forward_kinematics(g, lengths, x0, method=m, tol=tolerance, max_iter=max_iter)
+        res = forward_kinematics(g, lengths, x0, method=m, tol=tolerance, max_iter=max_iter, trace=True)
         diff: float | None = None
         traced = res
         if REGISTRY[m].compiled:  # the traces are the compiled driver's; it must follow the reference
             traced = compiled[m] = forward_kinematics(
-                g, lengths, x0, method=m, tol=tolerance, max_iter=max_iter, backend="numba"
+                g, lengths, x0, method=m, tol=tolerance, max_iter=max_iter, backend="numba", trace=True
             )
             if traced.iterations != res.iterations or traced.status != res.status:
                 diff = math.inf
@@ -343,6 +378,12 @@ def run(
                 f"{counts} See {artefact_dir}/convergence.csv, {artefact_dir}/trace_{m}.csv.",
                 abs_error=float(abs(r.iterations - pv)),
                 tolerance=0.0,
+                # the reading "iterations count the iterates including x_0" (one counting for F2 and F3)
+                under={"iterates_with_x0": under_reading(
+                    {"iterations": r.iterations + 1 if r.converged else None}, float(abs(r.iterations + 1 - pv)), 0.0,
+                    f"{r.iterations + 1} iterates including x_0 (paper {pv})",
+                    "reproduced" if r.converged and r.iterations + 1 == pv else "not_reproduced",
+                )},
             )  # fmt: skip
         )
     if bp is not None:
@@ -379,6 +420,7 @@ def run(
     return {
         "traces": traces, "convergence": conv, "operations": ops_df, "eq40_checks": eq40_df,
         "verdicts": verdicts, "results": results, "compiled": compiled,
+        "certificates": certificate_table(results, dual_quaternion_from_pose(P_ref, R_ref)),
     }  # fmt: skip
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -15,7 +16,7 @@ import numpy as np
 from ..checks import check_array, check_keys
 from ..geometry import Geometry, load_geometry
 from ..kinematics import leg_lengths
-from ..ledger import Verdict, compare_printed, max_abs_error, paper_value
+from ..ledger import Verdict, compare_printed, max_abs_error, paper_value, under_printed
 from ..model.quadratic import quadratic_system
 from ..quaternion import (
     dual_part_eq48,
@@ -28,7 +29,7 @@ from ..quaternion import (
 )
 from .stiffness import decide
 
-__all__ = ["run", "pose_record", "check_pose_config"]
+__all__ = ["run", "pose_record", "check_pose_config", "radians_readings"]
 
 
 def check_pose_config(pose: Mapping[str, Any], name: str) -> Mapping[str, Any]:
@@ -239,4 +240,36 @@ def run(
             f"another position; {art}.",
         )
     )
+    rad = radians_readings(g, test_pose, initial_guess, registry)
+    verdicts = [replace(v, under={**v.under, "euler_radians": rad[v.id]}) if v.id in rad else v for v in verdicts]
     return record, verdicts
+
+
+def radians_readings(
+    g: Geometry, test_pose: Mapping[str, Any], initial_guess: Mapping[str, Any], registry: Mapping[str, Any]
+) -> dict[str, dict[str, Any]]:
+    """K1-K5 and K9 re-decided with the Euler angles of Eq. 17 read as radians (one reading for all six).
+
+    Returns claim id -> :func:`isolator.ledger.under_printed` entry (same tolerances as the printed verdicts).
+
+    References
+    ----------
+    Zheng et al. (2023), Eqs. 17, 20, 21, 27, 46 and Sec. 4.3.
+    """
+    P = np.asarray(test_pose["P"], dtype=float)
+    R = rotation_from_euler(test_pose["euler_deg"], degrees=False)
+    x = dual_quaternion_from_pose(P, R)
+    lengths = leg_lengths(g, P, R)
+    _, C = quadratic_system(g, lengths)
+    x0 = dual_quaternion_from_pose(initial_guess["P"], rotation_from_euler(initial_guess["euler_deg"], degrees=False))
+    note = "Eq. 17 with the angles {} read as radians"
+    out = {
+        cid: under_printed({key: ours}, ours, paper_value(registry, cid)[key], note.format(tuple(test_pose["euler_deg"])))
+        for cid, key, ours in (("K1", "R", R), ("K2", "l_mm", lengths), ("K3", "q_r", x[:4]), ("K4", "q_d", x[4:]),
+                               ("K5", "C", C))
+    }  # fmt: skip
+    pv = paper_value(registry, "K9")
+    out["K9"] = under_printed(
+        {"q_r0": x0[:4], "q_d0": x0[4:]}, x0, pv["q_r0"] + pv["q_d0"], note.format(tuple(initial_guess["euler_deg"]))
+    )
+    return out

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 
 from ..geometry import Geometry, load_geometry
 from ..kinematics import leg_lengths
-from ..ledger import Verdict, half_unit_last_digit
+from ..ledger import Verdict, half_unit_last_digit, under_reading
 from ..model.exact import X_ORDER
 from ..model.printed import READINGS, derived_blocks, printed_numeric_entries, structure_comparison
 from ..model.quadratic import leg_hessians, quadratic_system, residual
@@ -230,7 +230,12 @@ def model_verdicts(
             "Eq. 29 holds exactly and Eq. 30 fails only at entries (2,3),(3,2) (derived "
             f"{s['derived_Q22_23']}, printed {s['printed_Q22_23']}; 'a b_ixiy' read as a_ix b_iy); "
             f"see {artefact.replace('q_comparison.csv', 'structure.txt')}.",
-        )
+            under={"x_qd_qr": under_reading(
+                {"entries_mismatching": m1["entries_mismatching_for_x_qd_qr"]}, None, None,
+                f"Eqs. 28-30 against the exact Hessian for x = (q_d, q_r): {len(swapped_bad)} entries differ",
+                "reproduced" if not swapped_bad else "not_reproduced",
+            )},
+        )  # fmt: skip
     )
 
     # K5: C at the test pose with IK lengths.
@@ -287,6 +292,21 @@ def model_verdicts(
                 f"for the stated x = (q_r, q_d) {n_bad_st} of {n_placed} placed entries disagree; with x read "
                 f"as (q_d, q_r), Eq. 28's block order, {alt}."
             )
+        under = {}
+        for key, rows in (("x_qd_qr", rows_swapped),):
+            v_u, _, _, bad_u = _block_verdict(rows, cid)
+            sel = [r for r in rows if r["claim"] == cid]
+            # the binding entry: largest error / tolerance among the placed ones (each at its printed precision)
+            bind = max((r for r in sel if r["row"] is not None), key=lambda r: r["abs_error"] / r["tolerance"])
+            unplaced = sum(1 for r in sel if r["row"] is None)
+            under[key] = under_reading(
+                {"entries_disagreeing": bad_u.split(", ") if bad_u else [], "entries_unplaceable": unplaced},
+                bind["abs_error"], bind["tolerance"],
+                f"{sum(1 for r in sel if r['row'] is not None and not r['match'])} of {len(sel) - unplaced} placed "
+                f"entries disagree (binding {bind['block']}({bind['row']},{bind['col']}): error "
+                f"{bind['abs_error']:.3g}, tolerance {bind['tolerance']:g}), {unplaced} printed numbers cannot be placed",
+                v_u,
+            )
         verdicts.append(
             Verdict(
                 cid,
@@ -296,8 +316,9 @@ def model_verdicts(
                 f"(tolerance half a printed unit): {msg}{extra} See {artefact}.",
                 abs_error=float(err),
                 tolerance=float(tol),
+                under=under,
             )
-        )
+        )  # fmt: skip
     unknown = set(claim_ids) - {v.id for v in verdicts}
     if unknown:
         raise ValueError(f"claim_ids must be among M1, K5, K6, K7, K8; got {sorted(unknown)}")

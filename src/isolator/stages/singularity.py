@@ -18,7 +18,7 @@ import pandas as pd
 import sympy as sp
 
 from ..geometry import Geometry
-from ..ledger import Verdict, paper_value
+from ..ledger import Verdict, paper_value, under_reading
 from ..quaternion import quaternion_from_rotation, rotation_from_euler
 from ..singular.exact import (
     P_SYMBOLS,
@@ -200,6 +200,8 @@ def singularity_verdicts(
     # Eq. 47's J_l^q = 2 diag(l_1, ..., l_6, 0, 0), exactly, with symbolic lengths
     det_J_l = sp.diag(*[2 * sp.Symbol(f"l_{i}", positive=True) for i in range(1, 7)], 0, 0).det()
     relation_holds = all_verified and relation["max_rel_error"] < 1e-12
+    # the reading "det(J_l^q) is the determinant of its 6 x 6 leg block" (the constraint rows of Eq. 47 are 0)
+    det_leg_block = sp.diag(*[2 * sp.Symbol(f"l_{i}", positive=True) for i in range(1, 7)]).det()
     out.append(
         Verdict(
             "J1",
@@ -218,7 +220,14 @@ def singularity_verdicts(
             f"but the claim's premise is false: det(J_l^q) of Eq. 47 as printed, 2 diag(l_1..l_6, 0, 0), is {det_J_l} exactly, not != 0 "
             "(only its 6x6 leg block is invertible), so the conclusion holds for another reason than the one stated "
             f"({art}polynomials.csv).",
-        )
+            under={"det_leg_block": under_reading(
+                {"det_J_l_leg_block": str(det_leg_block), "relation_exact_all_cases": all_verified},
+                None, None,
+                f"det of the 6x6 leg block of Eq. 47 = {det_leg_block} (!= 0 for positive lengths), and det(J_x^q) = 0 "
+                "is the forward singularity (same relation as printed)",
+                "reproduced" if relation_holds and det_leg_block != 0 else "not_reproduced",
+            )},
+        )  # fmt: skip
     )
 
     def rows(kind: str, geometry: str) -> pd.DataFrame:

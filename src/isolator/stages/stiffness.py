@@ -16,8 +16,15 @@ from scipy.optimize import brentq
 
 from ..checks import check_keys
 from ..geometry import PAPER_DIMENSIONS, Geometry, joints_from_formula, load_geometry
-from ..ledger import PrintedComparison, Verdict, compare_printed, paper_value
-from ..stiffness import cartesian_stiffness, size_isolator, stiffness_ratios
+from ..ledger import PrintedComparison, Verdict, compare_printed, paper_value, under_printed
+from ..stiffness import (
+    cartesian_stiffness,
+    leg_range_geometric,
+    size_isolator,
+    static_deformation,
+    stiffness_ratios,
+    vertical_stiffness,
+)
 
 #: Keys of the ``stiffness:`` config section.
 STIFFNESS_KEYS = ("k_s", "k_m", "rated_load", "theta_sweep_deg")
@@ -31,10 +38,17 @@ __all__ = [
 ]
 
 
-def decide(claim_id: str, value: Any, cmp: PrintedComparison, evidence: str) -> Verdict:
-    """Verdict of a numeric claim from its element-wise comparison with the printed values."""
+def decide(
+    claim_id: str, value: Any, cmp: PrintedComparison, evidence: str, under: Mapping[str, Any] | None = None
+) -> Verdict:
+    """Verdict of a numeric claim from its element-wise comparison with the printed values.
+
+    ``under`` maps an erratum reading key to the :func:`isolator.ledger.under_reading` entry of the
+    claim under that reading (:func:`isolator.ledger.under_printed`).
+    """
     verdict = "reproduced" if cmp.passed else "not_reproduced"
-    return Verdict(claim_id, value, verdict, evidence, cmp.worst_error, cmp.worst_tolerance)
+    return Verdict(claim_id, value, verdict, evidence, cmp.worst_error, cmp.worst_tolerance, dict(under or {}))
+
 
 
 def _layout_at_angle(geometry: Geometry, theta_deg: float) -> Geometry:
@@ -216,6 +230,11 @@ def run(
     cmp = compare_printed(sz.isolator_stiffness, pv)
     alt_ky = float(4 * k_m * math.cos(math.radians(g.theta_deg)))
     alt_kz = float(6 * k_m * math.sin(math.radians(g.theta_deg)))
+    # the reading "k_m in place of k_d" (Eqs. 41-42 with k_n = k_m), carried through S2, S3 and S4
+    km_kz = float(vertical_stiffness(k_m, g.theta_deg))
+    km_delta = static_deformation(load, km_kz)
+    km_lo, km_hi = leg_range_geometric(g, km_delta)
+    km_note = f"k_n = k_m = {k_m:g} N/mm in Eq. 41: k_z = {km_kz:.2f} N/mm, deformation {km_delta:.3f} mm"
     verdicts.append(
         decide(
             "S2",
@@ -224,6 +243,7 @@ def run(
             f"Eq. 45 gives k_d = {sz.k_d:.2f} N/mm and Eqs. 41-42 k_z = {sz.k_z:.1f}, k_x = {sz.k_x:.1f}, "
             f"k_y = {sz.k_y:.1f} N/mm; the printed {pv:g} is reproduced only by using k_m in place of k_d "
             f"(4 k_m cos(theta) = {alt_ky:.1f}, 6 k_m sin(theta) = {alt_kz:.1f}); {art}.",
+            {"km_for_kd": under_printed({"stiffness_N_per_mm": km_kz}, km_kz, pv, km_note)},
         )
     )
     # S3: static deformation under the rated load.
@@ -238,6 +258,7 @@ def run(
             f"{load:g} N / k_z = {sz.deformation:.2f} mm with k_z of Eqs. 41, 45; the printed {pv:g} mm follows "
             f"from the printed {k_printed:g} N/mm only approximately ({load / k_printed:.2f} mm) and from "
             f"4 k_m cos(theta) = {alt_ky:.1f} N/mm as {load / alt_ky:.2f} mm; {art}.",
+            {"km_for_kd": under_printed({"deformation_mm": km_delta}, km_delta, pv, km_note)},
         )
     )
     # S4: leg-length range.
@@ -247,6 +268,8 @@ def run(
     half = 0.5 * (pv["l_max_mm"] - pv["l_min_mm"])
     centre = 0.5 * (pv["l_max_mm"] + pv["l_min_mm"])
     d_printed = paper_value(registry, "S3")["deformation_mm"]
+    l0_printed = paper_value(registry, "S5")["l0_mm"]
+    stroke = d_printed / math.sin(math.radians(g.theta_deg))
     verdicts.append(
         decide(
             "S4",
@@ -256,7 +279,17 @@ def run(
             f"gives {sz.l_min:.1f}-{sz.l_max:.1f} mm; the printed range is {centre:g} +- {half:.2f} mm and "
             f"{half:.2f} ~ {d_printed:g} / sin(theta) = {d_printed / math.sin(math.radians(g.theta_deg)):.2f}, which divides "
             f"by sin(theta) where the leg geometry multiplies (a leg changes by about delta sin(theta)); {art}.",
-        )
+            {"km_for_kd": under_printed(
+                {"l_min_mm": km_lo, "l_max_mm": km_hi}, [km_lo, km_hi], [pv["l_min_mm"], pv["l_max_mm"]],
+                f"Eq. 46 at P = (0, 0, h -+ {km_delta:.3f}) mm ({km_note})",
+            ),
+             "stroke_over_sin": under_printed(
+                {"l_min_mm": l0_printed - stroke, "l_max_mm": l0_printed + stroke},
+                [l0_printed - stroke, l0_printed + stroke], [pv["l_min_mm"], pv["l_max_mm"]],
+                f"l0 -+ delta / sin(theta) with the printed l0 = {l0_printed:g} mm (S5) and delta = {d_printed:g} mm "
+                f"(S3): stroke {stroke:.3f} mm",
+            )},
+        )  # fmt: skip
     )
     # S5: initial outrigger length.
     pv = paper_value(registry, "S5")["l0_mm"]
@@ -270,11 +303,18 @@ def run(
             f"The printed relation h/cos(theta) - 2s gives {sz.l0_printed_formula:.2f} mm, not 160; "
             f"h/sin(theta) - 2s = {l0_sin:.2f} mm and the nominal legs of the joint table "
             f"(P = (0, 0, h), Eq. 46) are {sz.l0_joints:.2f} mm, both about 160; {art}.",
-        )
+            {"sin_for_cos_l0": under_printed(
+                {"l0_mm": l0_sin}, l0_sin, pv, f"h / sin(theta) - 2 s at theta = {g.theta_deg:g} deg"
+            )},
+        )  # fmt: skip
     )
     # G1: joint table against the Sec. 2.2 formulas.
     pv = paper_value(registry, "G1")
     a_f, b_f = joints_from_formula(g.h, g.u, g.d, g.s, g.theta_deg)
+    # the reading "radii rounded to 0.1 mm before the projection": same formulas, rounded radii
+    cos_t = math.cos(math.radians(g.theta_deg))
+    r_a, r_b = round(g.u + g.s * cos_t, 1), round(g.d - g.s * cos_t, 1)
+    a_r, b_r = joints_from_formula(g.h, r_a - g.s * cos_t, r_b + g.s * cos_t, g.s, g.theta_deg)
     cmp = compare_printed(np.vstack([a_f, b_f]), pv["a"] + pv["b"])
     worst = np.vstack([a_f, b_f]).ravel()[cmp.worst]
     printed = np.ravel(np.asarray(pv["a"] + pv["b"], dtype=float))[cmp.worst]
@@ -288,6 +328,11 @@ def run(
             f"entry is {worst:.3f} printed as {printed:g} (rounding the radius first, "
             f"(u + s cos(theta)) = {g.u + g.s * math.cos(math.radians(g.theta_deg)):.2f} -> 84.5, reproduces it); "
             f"results/stiffness/sizing.csv and config/claims.yaml.",
-        )
+            {"radius_rounded": under_printed(
+                {"a": a_r, "b": b_r}, np.vstack([a_r, b_r]), pv["a"] + pv["b"],
+                f"Sec. 2.2 with the radii rounded to 0.1 mm first: u + s cos(theta) = {r_a:.1f}, "
+                f"d - s cos(theta) = {r_b:.1f} mm",
+            )},
+        )  # fmt: skip
     )
     return sizing, curve, verdicts
