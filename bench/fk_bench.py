@@ -45,6 +45,18 @@ TARGET_API_US = 20.0
 TARGET_TRACKING_UPDATES = 3.0
 BOX = {"x": [-20, 20], "y": [-20, 20], "z": [90, 110]}
 ORIENTATION_DEG = 12.0
+#: Why a target is missed (printed and written beside it).
+MISS_REASONS = {
+    "latency": "the kernels are those of issue 13 (dense 8x8x8 contraction, 8x8 Gauss); the rewrite of issue 15 "
+    "(leg vectors, rotated unknowns + 3x3 Schur, padded legs) is not done yet",
+    "speedup": "follows from the kernel latency (same kernels as issue 13)",
+    "throughput": "follows from the kernel latency; the parallel loop is the one of issue 13",
+    "api": "compiled solve ~4 us + compiled Kantorovich certificate ~10 us (W = A Q tensor, 8x8 LAPACK eigvalsh "
+    "~3 us) + ~20 us Python (argument checks, FKResult/Certificate objects, messages)",
+    "tracking": "the path passes near a singular pose of the paper's layout (t = 0.489 s: cond J of the Euler system "
+    "1.6e7); newton_euler's step there jumps to another assembly mode (z = 11 mm, see off_path_share) and it "
+    "stays on that branch; newton_dq crosses with 6 updates",
+}
 
 
 @numba.njit(cache=True, fastmath={"contract"})
@@ -70,7 +82,10 @@ def fma_loop(n, x):  # type: ignore[no-untyped-def]
 
 
 def fma_peak_gflops(n: int = 20_000_000) -> dict[str, float]:
-    """Measured FMA throughput of one core (GFLOP/s, 24 flops per round), best of 5."""
+    """Measured scalar FMA throughput of one core (GFLOP/s, 24 flops per round), best of 5.
+
+    The loop compiles to 12 scalar ``vfmadd...sd`` per round (checked with ``inspect_asm``): two FMA ports
+    give 4 flops per core cycle, so this is the scalar peak at the core's actual (turbo) clock."""
     fma_loop(10, 1.0)
     best = np.inf
     for _ in range(5):
@@ -142,6 +157,8 @@ def tracking(g, method):
         "updates_max": int(res.iterations[1:].max()), "updates_first_pose": int(res.iterations[0]),
         "api_us_per_solve": best / len(L) * 1e6, "kernel_ns_per_solve": kern / len(L) * 1e9,
         "max_position_error_mm": float(dp.max()),
+        "first_pose_off_path": int(np.argmax(dp > 1e-3)) if np.any(dp > 1e-3) else -1,
+        "off_path_share": float(np.mean(dp > 1e-3)),
     }  # fmt: skip
 
 
@@ -262,6 +279,11 @@ def main() -> int:
                 "flops_per_iteration_breakdown": fl,
             }
         )  # fmt: skip
+    for r in rows:  # a converged answer on another assembly mode is not tracking
+        t_ = r["tracking"]
+        if t_["off_path_share"] > 0:
+            print(f"tracking {r['method']}: {t_['off_path_share']:.1%} of the answers off the path, not converged or "
+                  f"on another assembly mode, from pose {t_['first_pose_off_path']}")  # fmt: skip
     fastest = max(rows, key=lambda r: r["random_sample"]["throughput_per_second"])
     targets = {}
 
@@ -280,6 +302,9 @@ def main() -> int:
         target(f"tracking_updates_{m}", r["tracking"]["updates_mean"], TARGET_TRACKING_UPDATES, True, "updates")
     target("throughput_fastest", fastest["random_sample"]["throughput_per_second"], TARGET_THROUGHPUT, False,
            "solves/s", method=fastest["method"])  # fmt: skip
+    for name, v in targets.items():
+        if not v["met"]:
+            v["note"] = next(text for key, text in MISS_REASONS.items() if name.startswith(key))
     out = {
         "machine": {
             "cpu_model": cpu_model(), "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
@@ -318,7 +343,7 @@ def main() -> int:
         f"scipy root(hybr): paper case {sc_case:.0f} ns (converged {sc_case_conv:.0%}), sample {sc_samp:.0f} ns (converged {sc_samp_conv:.0%})"
     )
     for k, v in targets.items():
-        verdict = "met" if v["met"] else f"MISSED by x{v['missed_by_factor']:.2f}"
+        verdict = "met" if v["met"] else f"MISSED by x{v['missed_by_factor']:.2f} ({v['note']})"
         print(f"target {k}: {v['measured']:.4g} {v['unit']} vs {v['target']:.4g}: {verdict}")
     print(f"wrote {args.out}")
     return 0

@@ -16,8 +16,8 @@ _S = sample_poses(G, 40, chunk_rng(11, 0, 1), BOX, 12)
 _B = forward_kinematics_batch(G, _S.lengths, method="newton_euler")
 #: Summation order and the inverse differ (loops + Gauss-Jordan vs einsum + LAPACK). At a root f(x) is
 #: rounding noise, so eta (|A f| plus its margin) and h differ by up to ~0.4 % (measured over 1200
-#: answers), the radii through sqrt(1 - 2 h) by less; omega agrees to ~1e-8; every verdict is the same.
-RTOL = {"h": 1e-2, "eta": 1e-2, "existence_radius": 1e-2, "lipschitz": 1e-6, "uniqueness_radius": 1e-2,
+#: answers), the radii through sqrt(1 - 2 h) by less; omega to ~1e-6 (through ||I - A J||); every verdict is the same.
+RTOL = {"h": 1e-2, "eta": 1e-2, "existence_radius": 1e-2, "lipschitz": 1e-4, "uniqueness_radius": 1e-2,
         "unique_radius_mm": 1e-2, "unique_radius_deg": 1e-2, "rounding_margin": 1e-2}  # fmt: skip
 
 

@@ -27,7 +27,7 @@ from ..kinematics import leg_lengths
 from ..model.quadratic import quadratic_system
 from ..quaternion import euler_from_rotation, pose_from_dual_quaternion
 from . import methods as M
-from .reference import _broyden_options, paper_initial_guess
+from .reference import _broyden_options, paper_initial_guess, termination
 from .result import TerminationCondition
 
 FloatArray = NDArray[np.float64]
@@ -152,11 +152,7 @@ def forward_kinematics_batch(
         raise ValueError(f"lengths must have shape (N, 6) in mm; got {L.shape}")
     n = L.shape[0]
     X0 = _initial(x0, n)
-    try:
-        cond = TerminationCondition(f_tol=tol, max_iter=max_iter, leg_tol=leg_tol)
-    except ValueError as exc:
-        msg = str(exc).replace("f_tol", "tol", 1) if str(exc).startswith("f_tol") else str(exc)
-        raise ValueError(msg) from None
+    cond = termination(tol, max_iter, leg_tol)
     if threads is None:
         threads = os.cpu_count() or 1
     if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:

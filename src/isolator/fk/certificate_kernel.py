@@ -55,19 +55,22 @@ def kantorovich_one(Qs, Qmag, Cs, Cabs, x, ell, out):  # type: ignore[no-untyped
     df = np.empty(n)
     J = np.empty((n, n))
     dJ = np.empty((n, n))
-    for i in range(n):
+    for i in range(n):  # j outer, k inner: contiguous in Q[i, j, :]
+        for k in range(n):
+            J[i, k] = 0.0
+            dJ[i, k] = 0.0
+        for j in range(n):
+            xj = xs[j]
+            aj = ax[j]
+            for k in range(n):
+                J[i, k] += xj * Qs[i, j, k]
+                dJ[i, k] += aj * Qmag[i, j, k]
         fi = 0.0
         di = 0.0
         for k in range(n):
-            jk = 0.0
-            dk = 0.0
-            for j in range(n):
-                jk += xs[j] * Qs[i, j, k]
-                dk += ax[j] * Qmag[i, j, k]
-            J[i, k] = jk
-            dJ[i, k] = _G80 * dk
-            fi += jk * xs[k]
-            di += dk * ax[k]
+            fi += J[i, k] * xs[k]
+            di += dJ[i, k] * ax[k]
+            dJ[i, k] *= _G80
         f[i] = 0.5 * fi + Cs[i]
         df[i] = _G80 * (0.5 * di + abs(Cs[i])) + (_G9 + _G80) * Cabs[i]
     ok = True
@@ -82,27 +85,50 @@ def kantorovich_one(Qs, Qmag, Cs, Cabs, x, ell, out):  # type: ignore[no-untyped
                 ok = False
     aA = np.abs(A)
     normA = _fro(A)
-    E = np.eye(n) - A @ J
-    B = aA @ np.abs(J) + np.eye(n)
-    normE = _fro(E) * _UP + _G80 * _fro(B) + normA * _fro(dJ)
+    # E = I - A J, B = |A| |J| + I, g = A f, |A| |f| (loops: no BLAS call for 8 x 8)
+    e2 = 0.0
+    b2 = 0.0
+    g2 = 0.0
+    h2 = 0.0
+    for m in range(n):
+        gm = 0.0
+        hm = 0.0
+        for i in range(n):
+            gm += A[m, i] * f[i]
+            hm += aA[m, i] * abs(f[i])
+        g2 += gm * gm
+        h2 += hm * hm
+        for k in range(n):
+            s = 0.0
+            t = 0.0
+            for i in range(n):
+                s += A[m, i] * J[i, k]
+                t += aA[m, i] * abs(J[i, k])
+            d = (1.0 if m == k else 0.0) - s
+            e2 += d * d
+            t += 1.0 if m == k else 0.0
+            b2 += t * t
+    normE = np.sqrt(e2) * _UP + _G80 * np.sqrt(b2) + normA * _fro(dJ)
     beta = _UP / (1.0 - normE)
-    g = A @ f
-    naive = _fro(g)
-    Af = naive * _UP + _G80 * _fro(aA @ np.abs(f)) + normA * _fro(df)
+    naive = np.sqrt(g2)
+    Af = naive * _UP + _G80 * np.sqrt(h2) + normA * _fro(df)
     eta = beta * Af * _UP
     # W_m = sum_i A_mi Q_i; M = sum_m W_m^2; tr = sum W^2; dW = ||sum_i |A_mi| Qmag_i||_F
     W = np.zeros((n, n, n))
+    D = np.empty((n, n))
     dw2 = 0.0
-    for m in range(n):
+    for m in range(n):  # i outer, (j, k) inner: contiguous
+        D[:, :] = 0.0
+        for i in range(n):
+            ami = A[m, i]
+            bmi = aA[m, i]
+            for j in range(n):
+                for k in range(n):
+                    W[m, j, k] += ami * Qs[i, j, k]
+                    D[j, k] += bmi * Qmag[i, j, k]
         for j in range(n):
             for k in range(n):
-                s = 0.0
-                d = 0.0
-                for i in range(n):
-                    s += A[m, i] * Qs[i, j, k]
-                    d += aA[m, i] * Qmag[i, j, k]
-                W[m, j, k] = s
-                dw2 += d * d
+                dw2 += D[j, k] * D[j, k]
     M = np.zeros((n, n))
     tr = 0.0
     for m in range(n):

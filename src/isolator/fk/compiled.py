@@ -45,7 +45,6 @@ __all__ = [
     "solve_one",
     "solve_batch",
     "solve_traced",
-    "solve_untraced",
     "solve_many",
     "solve_sequence",
 ]
@@ -426,38 +425,6 @@ _drive_newton_euler = _make_driver(_NEWTON_EULER, False)
 _TRACED = {code: _make_driver(code, True) for code in M.METHOD_CODES.values()}
 
 
-@njit(cache=True, error_model="numpy")
-def solve_one(method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, out, work):  # type: ignore[no-untyped-def]
-    """One untraced solve by method code (:data:`isolator.fk.methods.METHOD_CODES`); ``broyden`` with its defaults.
-
-    ``x0``/``out`` in the method's unknowns; returns ``(iterations, status, max|f|)``.
-    """
-    no_trace = work[:0].reshape((0, 9))  # untraced drivers never touch it
-    args = (Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, 1, 1e-12, out, work, no_trace)
-    if method == _NEWTON_DQ:
-        return _drive_newton_dq(*args)
-    if method == _BROYDEN:
-        return _drive_broyden(*args)
-    if method == _BROYDEN_PAPER:
-        return _drive_broyden_paper(*args)
-    return _drive_newton_euler(*args)
-
-
-@njit(cache=True, error_model="numpy", parallel=True)
-def solve_batch(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, n_blocks, out, iters, status, res):  # type: ignore[no-untyped-def]
-    """Solve every pose on all threads (``prange`` over ``n_blocks`` contiguous blocks); no timing inside."""
-    n = X0.shape[0]
-    for blk in prange(n_blocks):
-        work = np.empty(WORK_SIZE)
-        lo = blk * n // n_blocks
-        hi = (blk + 1) * n // n_blocks
-        for p in range(lo, hi):
-            it, st, r = solve_one(method, Q, Cs[p], a, b, L[p], X0[p], f_tol, max_iter, x_max, out[p], work)
-            iters[p] = it
-            status[p] = st
-            res[p] = r
-
-
 def batch_inputs(
     Q: ArrayLike, a: ArrayLike, b: ArrayLike, lengths: ArrayLike
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -560,7 +527,7 @@ def _solve_opts(method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def solve_many(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_after, skip_tol, n_blocks, out, iters, status, res):  # type: ignore[no-untyped-def]
+def solve_many(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_after, skip_tol, n_blocks, out, iters, status, res):  # type: ignore[no-untyped-def]  # fmt: skip
     """Every pose from its own ``X0[p]``, ``prange`` over ``n_blocks`` contiguous blocks of poses."""
     n = X0.shape[0]
     for blk in prange(n_blocks):
@@ -577,7 +544,7 @@ def solve_many(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_after
 
 
 @njit(cache=True, error_model="numpy")
-def solve_sequence(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_after, skip_tol, out, iters, status, res):  # type: ignore[no-untyped-def]
+def solve_sequence(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_after, skip_tol, out, iters, status, res):  # type: ignore[no-untyped-def]  # fmt: skip
     """A trajectory, in order: pose ``p`` starts from the answer of pose ``p - 1`` when that one passed the
     residual test, else from its own ``X0[p]`` (pose 0 always from ``X0[0]``)."""
     work = np.empty(WORK_SIZE)
@@ -597,18 +564,15 @@ def solve_sequence(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_a
         res[p] = r
 
 
-def solve_untraced(
-    method: str, Q: FloatArray, C: FloatArray, a: FloatArray, b: FloatArray, lengths: FloatArray, x0: FloatArray,
-    f_tol: float, max_iter: int, x_max: float, restart_after: int = 1, skip_tol: float = 1e-12,
-) -> tuple[int, int, FloatArray, float]:
-    """One compiled solve without a trace (``forward_kinematics(backend="numba", trace=False)``).
+@njit(cache=True, error_model="numpy")
+def solve_one(method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, out, work):  # type: ignore[no-untyped-def]
+    """One untraced solve by method code (:data:`isolator.fk.methods.METHOD_CODES`); ``broyden`` with its defaults.
 
-    Arguments as :func:`solve_traced`, already validated and contiguous float64 (no checks here: this is the
-    hot path of the lean API). Returns ``(iterations, status, x_returned, max|f| at it)``.
+    ``x0``/``out`` in the method's unknowns; returns ``(iterations, status, max|f|)``.
     """
-    out = np.empty(x0.shape[0])
-    it, st, r = _solve_opts(
-        M.METHOD_CODES[method], Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol,
-        out, np.empty(WORK_SIZE),
-    )  # fmt: skip
-    return int(it), int(st), out, float(r)
+    return _solve_opts(method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, 1, 1e-12, out, work)
+
+
+def solve_batch(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, n_blocks, out, iters, status, res):  # type: ignore[no-untyped-def]
+    """Solve every pose on all threads (:func:`solve_many`, ``broyden`` with its defaults); no timing inside."""
+    solve_many(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, 1, 1e-12, n_blocks, out, iters, status, res)

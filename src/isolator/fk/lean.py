@@ -38,6 +38,10 @@ _NUMBA_OPS = {"backend": "numba: operation counts are recorded by the numpy back
 _NEWTON_EULER = M.METHOD_CODES["newton_euler"]
 
 
+#: The last (geometry, ell, constants) of :func:`run_lean` (a Geometry is frozen: identity is enough).
+_LAST: list[tuple[Any, float, tuple[Any, ...]]] = []
+
+
 @lru_cache(maxsize=64)
 def _constants(a_bytes: bytes, b_bytes: bytes, ell: float) -> tuple[Any, ...]:
     from ..model.quadratic import _cached_q
@@ -138,7 +142,28 @@ def euler_pose(y, P, R, x):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def lean_kernel(method, Q, a, b, ab, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, Qs, Qmag, srow, ell, xout, P, R, res):  # type: ignore[no-untyped-def]
+def lean_kernel(
+    method,
+    Q,
+    a,
+    b,
+    ab,
+    lengths,
+    x0,
+    f_tol,
+    max_iter,
+    x_max,
+    restart_after,
+    skip_tol,
+    Qs,
+    Qmag,
+    srow,
+    ell,
+    xout,
+    P,
+    R,
+    res,
+):  # type: ignore[no-untyped-def]
     """Solve, decode, verify, certify. ``res = (iterations, status, max|f|, decodable, leg_error, max|f_dq|,
     11 certificate quantities, newton_euler's y (6))``; ``xout`` (8,) the returned dual quaternion (for
     ``newton_euler`` that of its pose), ``P`` (3,), ``R`` (3, 3)."""
@@ -150,7 +175,9 @@ def lean_kernel(method, Q, a, b, ab, lengths, x0, f_tol, max_iter, x_max, restar
         Cabs[i] = ab[i] + l2
     C[6] = -1.0
     work = np.empty(6 * 64 + 8 * 8)
-    it, st, r = _solve_opts(method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, xout, work)
+    it, st, r = _solve_opts(
+        method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, xout, work
+    )
     res[0], res[1], res[2] = it, st, r
     if method == _NEWTON_EULER:
         y = xout[:6].copy()
@@ -205,9 +232,17 @@ def run_lean(pb: Problem, restart_after: int, skip_tol: float) -> FKResult:
     g: Geometry = pb.g
     L, cond = pb.lengths, pb.cond
     ell = 2.0 ** round(math.log2(sum(L.tolist()) / 6.0))  # isolator.fk.certificate.scale_length (np.mean: the same sum)
-    Q, a, b, ab, Qs, Qmag, srow = _constants(
-        np.ascontiguousarray(g.a, dtype=np.float64).tobytes(), np.ascontiguousarray(g.b, dtype=np.float64).tobytes(), ell
-    )
+    last = _LAST[0] if _LAST else None
+    if last is not None and last[0] is g and last[1] == ell:  # the same Geometry object again (a controller)
+        consts = last[2]
+    else:
+        consts = _constants(
+            np.ascontiguousarray(g.a, dtype=np.float64).tobytes(),
+            np.ascontiguousarray(g.b, dtype=np.float64).tobytes(),
+            ell,
+        )
+        _LAST[:] = [(g, ell, consts)]
+    Q, a, b, ab, Qs, Qmag, srow = consts
     euler = pb.method == "newton_euler"
     z0 = pb.x0
     if euler:
@@ -236,7 +271,7 @@ def run_lean(pb: Problem, restart_after: int, skip_tol: float) -> FKResult:
     leg_error = float(res[4])
     name, text, converged = outcome_message(status, n_it, leg_error, cond)
     ok, good = bool(res[6]), bool(res[7])
-    normE, eta, omega, h, margin, r_minus, r_plus, mm, deg = (float(v) for v in res[8:17])
+    normE, eta, omega, h, margin, r_minus, r_plus, mm, deg = res[8:17].tolist()
     cok = good and h <= 0.5
     cert = Certificate(
         certified=cok, h=h, eta=eta, lipschitz=omega, existence_radius=r_minus, uniqueness_radius=r_plus,

@@ -452,6 +452,15 @@ def _check_x0(x0: ArrayLike | None) -> FloatArray:
     return arr
 
 
+def termination(tol: float, max_iter: int, leg_tol: float) -> TerminationCondition:
+    """The :class:`TerminationCondition` of the public arguments (``tol`` is ``f_tol``); a one-line error names them."""
+    try:
+        return TerminationCondition(f_tol=tol, max_iter=max_iter, leg_tol=leg_tol)
+    except ValueError as exc:
+        msg = str(exc).replace("f_tol", "tol", 1) if str(exc).startswith("f_tol") else str(exc)
+        raise ValueError(msg) from None
+
+
 def _broyden_options(options: dict[str, Any]) -> tuple[int, float]:
     restart_after = options.get("restart_after", 1)
     skip_tol = options.get("skip_tol", 1e-12)
@@ -537,11 +546,7 @@ def forward_kinematics(
         raise ValueError(f"trace must be True or False; got {trace!r}")
     lengths = _check_lengths(lengths)
     x0 = _check_x0(x0)
-    try:
-        cond = TerminationCondition(f_tol=tol, max_iter=max_iter, leg_tol=leg_tol)
-    except ValueError as exc:
-        msg = str(exc).replace("f_tol", "tol", 1) if str(exc).startswith("f_tol") else str(exc)
-        raise ValueError(msg) from None
+    cond = termination(tol, max_iter, leg_tol)
     restart_after, skip_tol = _broyden_options(options)
     g = load_geometry(geometry)
     if backend == "numba" and not trace and info.compiled:  # the lean path builds (Q, C) itself
