@@ -13,12 +13,25 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .fk.batch import FKBatch, forward_kinematics_batch
+    from .fk.homotopy import AssemblyModes, assembly_modes
     from .fk.reference import forward_kinematics
     from .fk.result import FKResult, TerminationCondition
     from .geometry import Geometry, load_geometry
     from .kinematics import leg_lengths
 
-__all__ = ["Geometry", "load_geometry", "leg_lengths", "forward_kinematics", "FKResult", "TerminationCondition"]
+__all__ = [
+    "Geometry",
+    "load_geometry",
+    "leg_lengths",
+    "forward_kinematics",
+    "forward_kinematics_batch",
+    "FKBatch",
+    "FKResult",
+    "TerminationCondition",
+    "assembly_modes",
+    "AssemblyModes",
+]
 __version__ = "0.1.0"
 
 _WHERE = {
