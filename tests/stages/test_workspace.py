@@ -201,3 +201,24 @@ def test_workflow_custom_geometry_shards(workflow_copy):
                          "results/workspace/summary.csv")  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "results/workspace/shard_mine_orientation_capability.csv" in proc.stdout
+
+
+def test_an_orientation_with_no_reachable_position_gives_an_empty_row(cfg):
+    """At a tilt the stroke cannot reach, the constant-orientation shard reports volume 0 and share 0 (a default
+    run once stopped here: the empty set's bounding box is NaN and the section grid refused it)."""
+    tilted = {"P": cfg["poses"]["initial_guess"]["P"], "euler_deg": [30.0, -30.0, 30.0]}
+    R = rotation_from_euler(np.array(tilted["euler_deg"]), degrees=True)
+    g = load_geometry({k: cfg["geometry"][k] for k in ("variant", "h", "u", "d", "s", "theta_deg")})
+    lo, hi = cfg["workspace"]["leg_range_mm"]
+    # independent check that nothing is reachable at that tilt: a dense sample of the search region
+    rng = np.random.default_rng(7)
+    P = rng.uniform([-200, -200, 0], [200, 200, 300], size=(200_000, 3))
+    L = leg_lengths(g, P, np.broadcast_to(R, (len(P), 3, 3)))
+    assert not np.any(np.all((L >= lo) & (L <= hi), axis=1))
+    rows, arrays = workspace.run(
+        "constant_orientation", "paper_table", cfg["geometry"], cfg["workspace"], cfg["reach"],
+        cfg["poses"]["test_pose"], tilted,
+    )  # fmt: skip
+    row = rows.set_index("orientation_deg").loc["30 -30 30"]
+    assert row["volume_mm3"] == 0.0 and row["singular_free_share"] == 0.0
+    assert not arrays["initial_guess_reachable"].any()

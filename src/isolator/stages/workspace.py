@@ -207,7 +207,11 @@ def run(
         for case, (eul, seed) in cases.items():
             R = rotation_from_euler(np.asarray(eul, dtype=float), degrees=True)
             vol = position_volume(g, R, leg, **reach_cfg["position"])
-            grid = section_grid(g, "constant_orientation", R, leg, vol.outer_box, n, np.asarray(seed, dtype=float))
+            seed_P = np.asarray(seed, dtype=float)
+            # no reachable cell at this orientation (outer box NaN): sample a small box about the seed, all of
+            # it unreachable, so that the section arrays exist and the share is 0
+            section_box = vol.outer_box if np.isfinite(vol.outer_box).all() else seed_P[:, None] + [[-1.0, 1.0]]
+            grid = section_grid(g, "constant_orientation", R, leg, section_box, n, seed_P)
             comp, share = _component(grid)
             row = _empty_row(name, kind, case, leg)
             box = vol.outer_box
