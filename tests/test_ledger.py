@@ -163,3 +163,29 @@ def test_errata_registry_is_checked(tmp_path):
     assert [e["id"] for e in load_errata(ROOT / "config" / "errata.yaml", registry)][:2] == ["E1", "E2"]
     with pytest.raises(ValueError, match="numeric reading needs error and tolerance"):
         under_reading(1.0, None, 0.5, "x")
+
+
+def test_an_erratum_that_breaks_a_claim_rescues_none_under_the_errata():
+    """One counting of iterations for F2 and F3: E6 rescues F3 but breaks F2, so it is not in force, and F3 is
+    not reproduced under the errata (while E1, breaking nothing, rescues K6 for the whole paper)."""
+    import json
+
+    from isolator.ledger import apply_errata_in_force, errata_counts, errata_table
+
+    def row(cid, verdict, under, reproduced_under=""):
+        return {"id": cid, "verdict": verdict, "reproduced_under": reproduced_under, "verdict_under_errata": "",
+                "under": json.dumps({k: {"verdict": v, "error": 0.0, "tolerance": 1.0, "note": ""}
+                                     for k, v in under.items()})}  # fmt: skip
+
+    rows = [
+        row("F2", "reproduced", {"E6": "not_reproduced"}),
+        row("F3", "not_reproduced", {"E6": "reproduced"}, "E6"),
+        row("K6", "not_reproduced", {"E1": "reproduced"}, "E1"),
+    ]
+    errata = [{"id": "E6", "claims": ["F2", "F3"]}, {"id": "E1", "claims": ["K6"]}]
+    errata = [dict(e, key=e["id"], location="", printed="", reading="", plausible="") for e in errata]
+    table = errata_table(errata, rows)
+    assert [t["in_force"] for t in table] == ["no: breaks F2", "yes"]
+    apply_errata_in_force(rows, table)
+    assert [r["verdict_under_errata"] for r in rows] == ["reproduced", "not_reproduced", "reproduced"]
+    assert errata_counts(rows, table)["in_force"] == sum(r["verdict_under_errata"] == "reproduced" for r in rows)

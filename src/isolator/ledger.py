@@ -26,6 +26,7 @@ __all__ = [
     "VERDICTS",
     "LEDGER_COLUMNS",
     "Verdict",
+    "apply_errata_in_force",
     "load_registry",
     "write_verdicts",
     "read_verdicts",
@@ -363,6 +364,24 @@ def errata_table(errata: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str
             "unchanged": " ".join(same), "in_force": in_force, "evidence": "; ".join(notes),
         })  # fmt: skip
     return out
+
+
+def apply_errata_in_force(rows: Sequence[dict[str, Any]], table: Sequence[Mapping[str, Any]]) -> None:
+    """Make ``verdict_under_errata`` of every row follow the errata *in force* (:func:`errata_table`), in place.
+
+    An erratum is in force for the whole paper or not at all: a claim is reproduced under the errata if it is
+    reproduced as printed and no erratum in force breaks it, or its ``reproduced_under`` uses only errata in
+    force. A claim rescued only by an erratum that breaks another claim (e.g. one counting of iterations for
+    F2 and F3) stays not reproduced; ``reproduced_under`` still names that set.
+    """
+    force = {t["id"] for t in table if t["in_force"] == "yes"}
+    broken = {c for t in table if t["id"] in force for c in t["breaks"].split()}
+    for r in rows:
+        if r["verdict"] == "pending":
+            continue
+        under = set(filter(None, r.get("reproduced_under", "").split("+")))
+        ok = (r["verdict"] == "reproduced" and r["id"] not in broken) or (bool(under) and under <= force)
+        r["verdict_under_errata"] = "reproduced" if ok else "not_reproduced"
 
 
 def write_errata(path: str | os.PathLike[str], table: Sequence[Mapping[str, Any]]) -> None:

@@ -74,13 +74,18 @@ def test_table_rows_say_each_claim_under_the_errata(tmp_path):
     registry = load_registry(REGISTRY)
     rows = read_ledger(fake_ledger(tmp_path))
     under = '{"E4": {"verdict": "reproduced", "error": 0.02, "tolerance": 0.05, "note": "x"}}'
-    rows[0].update(verdict="not_reproduced", reproduced_under="E4+E5", error_under="0.02", under=under)
+    rows[0].update(verdict="not_reproduced", reproduced_under="E4+E5", error_under="0.02", under=under,
+                   verdict_under_errata="reproduced")
     rows[1].update(verdict="not_reproduced", reproduced_under="", under=under.replace('"reproduced"', '"not_reproduced"'))
     rows[2].update(verdict="reproduced")
     rows[3].update(verdict="not_reproduced", reproduced_under="", under="{}")
     table = ledger_table_rows(rows, registry)
     assert [t["under_text"] for t in table[:4]] == ["under E4 + E5", "not under E4", "as printed", "no erratum tried"]
     assert table[0]["error_under"] == "0.02" and table[0]["under"]["E4"]["tolerance"] == 0.05
+    # rescued only by an erratum that is not in force (it breaks another claim): said so
+    rows[0]["verdict_under_errata"] = "not_reproduced"
+    assert ledger_table_rows(rows, registry)[0]["under_text"] == "only under E4 + E5 (not in force: it breaks another claim)"
+    rows[0]["verdict_under_errata"] = "reproduced"
     long = "x" * 200
     rows[0]["reproduced_value"] = '{"v": "' + long + '"}'
     short = ledger_table_rows(rows, registry)[0]["ours_short"]

@@ -22,6 +22,8 @@ def _under_text(r: Mapping[str, str]) -> str:
     tried = sorted(json.loads(r.get("under") or "{}"))
     if v == "reproduced":
         return "as printed"
+    if under and r.get("verdict_under_errata", "reproduced") != "reproduced":
+        return "only under " + under.replace("+", " + ") + " (not in force: it breaks another claim)"
     if under:
         return "under " + under.replace("+", " + ")
     if tried:

@@ -7,7 +7,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..ledger import build_ledger, errata_counts, errata_table, load_errata, load_registry, verdict_counts
+from ..ledger import (
+    apply_errata_in_force,
+    build_ledger,
+    errata_counts,
+    errata_table,
+    load_errata,
+    load_registry,
+    verdict_counts,
+)
 
 __all__ = ["run"]
 
@@ -51,4 +59,5 @@ def run(
     err = load_errata(errata, reg)
     rows = build_ledger(reg, list(verdict_files), err)
     table = errata_table(err, rows)
+    apply_errata_in_force(rows, table)
     return {"rows": rows, "counts": verdict_counts(rows), "errata": table, "errata_counts": errata_counts(rows, table)}
