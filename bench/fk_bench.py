@@ -28,6 +28,7 @@ from isolator.geometry import load_geometry
 from isolator.kinematics import leg_lengths
 from isolator.model.quadratic import jacobian, quadratic_system, residual
 from isolator.quaternion import rotation_from_euler
+from isolator.report.provenance import cpu_info
 from isolator.workspace import (
     chunk_rng,
     euler_guess_from_dual_quaternion,
@@ -175,16 +176,6 @@ def api_batch(g, L, x0, method):
     return L.shape[0] / best
 
 
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
 def problem(g, P, R, x0):
     L = leg_lengths(g, P, R)
     Q, _ = quadratic_system(g, L[0])
@@ -307,7 +298,7 @@ def main() -> int:
             v["note"] = next(text for key, text in MISS_REASONS.items() if name.startswith(key))
     out = {
         "machine": {
-            "cpu_model": cpu_model(), "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
+            "cpu_model": cpu_info()["model"], "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
             "numba_threading_layer": numba.threading_layer(), "tick_hz": hz, "python": platform.python_version(),
             "numpy": np.__version__, "numba": numba.__version__, "scipy": scipy.__version__,
             "load_average": os.getloadavg(), "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),

@@ -146,18 +146,8 @@ def _warn(command: str, text: str) -> None:
 
 
 def _warn_leg_range(args: argparse.Namespace, lengths: np.ndarray) -> None:
-    """Warn when a length is outside ``workspace.leg_range_mm`` of the ``--geometry`` file (else the default)."""
-    from .config import load_schema, read_yaml
-    from .geometry import VARIANTS
-
-    lo, hi = load_schema()["properties"]["workspace"]["properties"]["leg_range_mm"]["default"]
-    where = "the default of the paper's isolator"
-    spec = getattr(args, "geometry", None)
-    if spec is not None and spec not in VARIANTS and Path(spec).is_file():  # validated by load_geometry already
-        data = read_yaml(spec)
-        rng = data.get("workspace", {}).get("leg_range_mm") if isinstance(data, dict) else None
-        if rng is not None:
-            (lo, hi), where = rng, f"workspace.leg_range_mm of {spec}"
+    """Warn when a length is outside the stroke of :func:`_leg_range_from` (the file's, else the paper's)."""
+    (lo, hi), where = _leg_range_from(args)
     out = [f"l{i + 1} = {v:.6g}" for i, v in enumerate(lengths) if not lo <= v <= hi]
     if out:
         _warn("fk", f"leg lengths outside the stroke [{lo:g}, {hi:g}] mm ({where}): {', '.join(out)}")
@@ -273,7 +263,7 @@ def _leg_range_from(args: argparse.Namespace) -> tuple[tuple[float, float], str]
     from .config import load_schema, read_yaml
     from .geometry import VARIANTS
 
-    if args.leg_range is not None:
+    if getattr(args, "leg_range", None) is not None:  # only `isolator workspace` has --leg-range
         return tuple(_finite(args.leg_range, "--leg-range", positive=True, unit="mm")), "--leg-range"
     spec = getattr(args, "geometry", None)
     if spec is not None and spec not in VARIANTS and Path(spec).is_file():  # validated by load_geometry already

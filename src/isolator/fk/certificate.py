@@ -78,7 +78,7 @@ from ..model.quadratic import _cached_q
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Certificate", "certify", "scale_length"]
+__all__ = ["Certificate", "certify", "certificate_message", "scale_length"]
 
 _U = np.finfo(float).eps / 2.0
 
@@ -273,6 +273,25 @@ def _pose_radii(x: FloatArray, xs: FloatArray, ell: FloatArray, r_plus: FloatArr
     return np.where(np.isfinite(mm), np.maximum(mm, 0.0), 0.0), np.where(np.isfinite(deg), deg, 0.0)
 
 
+def certificate_message(certified: bool, ok: bool, good: bool, normE: float, h: float, eta: float, omega: float,
+                        ell: float, r_minus: float, r_plus: float, mm: float, deg: float) -> str:  # fmt: skip
+    """The message of :func:`certify` for one answer (also the compiled ``certify_one``'s)."""
+    if certified:
+        return (
+            f"certified: Kantorovich h = {h:.3g} <= 1/2 (scaled frame, lengths / {ell:g} mm): a root "
+            f"within {r_minus:.3g} of x and no other within {r_plus:.3g}; every other pose with these "
+            f"lengths is >= {mm:.3g} mm or >= {deg:.3g} deg from this one"
+        )
+    if not ok:
+        return "not certified: J(x) is singular (no inverse), no Kantorovich bound"
+    if not good:
+        return f"not certified: the computed inverse of J(x) is too inaccurate (||I - A J|| >= {normE:.3g})"
+    return (
+        f"not certified: Kantorovich h = {h:.3g} > 1/2 (eta = {eta:.3g}, omega = {omega:.3g}, "
+        f"scaled frame): no root is guaranteed near x"
+    )
+
+
 def certify(geometry: Geometry, lengths: ArrayLike, x: ArrayLike) -> Certificate:
     r"""Kantorovich certificate of an FK answer ``x`` for the system ``f(x) = x^T Q x / 2 + C`` (Eqs. 27, 31, 32, 35).
 
@@ -342,25 +361,11 @@ def certify(geometry: Geometry, lengths: ArrayLike, x: ArrayLike) -> Certificate
         r_plus = np.where(cert, (1.0 + sq) / omega * (1.0 - _gamma(8)), 0.0)
     mm, deg = _pose_radii(X, k["xs"], k["ell"], r_plus)
     mm, deg = np.where(cert, mm, 0.0), np.where(cert, deg, 0.0)
-    msgs = []
-    for i in range(len(X)):
-        if cert[i]:
-            msgs.append(
-                f"certified: Kantorovich h = {h[i]:.3g} <= 1/2 (scaled frame, lengths / {k['ell'][i]:g} mm): a root "
-                f"within {r_minus[i]:.3g} of x and no other within {r_plus[i]:.3g}; every other pose with these "
-                f"lengths is >= {mm[i]:.3g} mm or >= {deg[i]:.3g} deg from this one"
-            )
-        elif not k["ok"][i]:
-            msgs.append("not certified: J(x) is singular (no inverse), no Kantorovich bound")
-        elif not k["good"][i]:
-            msgs.append(
-                f"not certified: the computed inverse of J(x) is too inaccurate (||I - A J|| >= {k['normE'][i]:.3g})"
-            )
-        else:
-            msgs.append(
-                f"not certified: Kantorovich h = {h[i]:.3g} > 1/2 (eta = {eta[i]:.3g}, omega = {omega[i]:.3g}, "
-                f"scaled frame): no root is guaranteed near x"
-            )
+    msgs = [
+        certificate_message(bool(cert[i]), bool(k["ok"][i]), bool(k["good"][i]), k["normE"][i], h[i], eta[i],
+                            omega[i], k["ell"][i], r_minus[i], r_plus[i], mm[i], deg[i])
+        for i in range(len(X))
+    ]  # fmt: skip
     out = {
         "certified": cert, "h": h, "eta": eta, "lipschitz": omega, "existence_radius": r_minus,
         "uniqueness_radius": r_plus, "unique_radius_mm": mm, "unique_radius_deg": deg, "scale_mm": k["ell"],

@@ -23,10 +23,10 @@ import numpy as np
 from numba import njit, prange
 
 from ..geometry import Geometry
-from .certificate import _G9, _G80, _U, _UP, Certificate, _gamma, _row_scale, _scaled_q
+from .certificate import _G9, _G80, _U, _UP, Certificate, _gamma, _row_scale, _scaled_q, certificate_message
 from .compiled import _gauss_inverse
 
-__all__ = ["certify_one", "certified_many", "certificate_message"]
+__all__ = ["certify_one", "certified_many"]
 
 _G8, _G32 = _gamma(8), _gamma(32)
 _SQRT2 = math.sqrt(2.0)
@@ -195,25 +195,6 @@ def kantorovich_one(Qs, Qmag, Cs, Cabs, x, ell, out):  # type: ignore[no-untyped
     out[8] = r_plus
     out[9] = mm
     out[10] = deg
-
-
-def certificate_message(certified: bool, ok: bool, good: bool, normE: float, h: float, eta: float, omega: float,
-                        ell: float, r_minus: float, r_plus: float, mm: float, deg: float) -> str:  # fmt: skip
-    """The message of :func:`isolator.fk.certificate.certify` for one answer."""
-    if certified:
-        return (
-            f"certified: Kantorovich h = {h:.3g} <= 1/2 (scaled frame, lengths / {ell:g} mm): a root "
-            f"within {r_minus:.3g} of x and no other within {r_plus:.3g}; every other pose with these "
-            f"lengths is >= {mm:.3g} mm or >= {deg:.3g} deg from this one"
-        )
-    if not ok:
-        return "not certified: J(x) is singular (no inverse), no Kantorovich bound"
-    if not good:
-        return f"not certified: the computed inverse of J(x) is too inaccurate (||I - A J|| >= {normE:.3g})"
-    return (
-        f"not certified: Kantorovich h = {h:.3g} > 1/2 (eta = {eta:.3g}, omega = {omega:.3g}, "
-        f"scaled frame): no root is guaranteed near x"
-    )
 
 
 def certify_one(geometry: Geometry, lengths: np.ndarray, x: np.ndarray) -> Certificate:

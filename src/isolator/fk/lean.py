@@ -27,8 +27,8 @@ from numba import njit
 
 from ..geometry import Geometry
 from . import methods as M
-from .certificate import Certificate, _row_scale, _scaled_q
-from .certificate_kernel import certificate_message, kantorovich_one
+from .certificate import Certificate, _row_scale, _scaled_q, certificate_message
+from .certificate_kernel import kantorovich_one
 from .compiled import _solve_opts
 from .result import FKResult, Problem, finish, outcome_message
 
