@@ -52,11 +52,11 @@ MISS_REASONS = {
     "(leg vectors, rotated unknowns + 3x3 Schur, padded legs) is not done yet",
     "speedup": "follows from the kernel latency (same kernels as issue 13)",
     "throughput": "follows from the kernel latency; the parallel loop is the one of issue 13",
-    "api": "compiled solve ~4 us + compiled Kantorovich certificate ~10 us (W = A Q tensor, 8x8 LAPACK eigvalsh "
-    "~3 us) + ~20 us Python (argument checks, FKResult/Certificate objects, messages)",
-    "tracking": "the path passes near a singular pose of the paper's layout (t = 0.489 s: cond J of the Euler system "
-    "1.6e7); newton_euler's step there jumps to another assembly mode (z = 11 mm, see off_path_share) and it "
-    "stays on that branch; newton_dq crosses with 6 updates",
+    # the reasons state causes only; every number printed beside them is measured in this run
+    "api": "the call is one compiled solve plus one compiled Kantorovich certificate (the W = A Q tensor and an "
+    "8x8 eigenvalue bound) plus Python work (argument checks, FKResult/Certificate objects, messages)",
+    "tracking": "the path passes near a singular pose of the paper's layout, where newton_euler's step can jump to "
+    "another assembly mode and stay on that branch (see off_path_share)",
 }
 
 
