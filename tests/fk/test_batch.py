@@ -40,13 +40,15 @@ def test_lean_single_call_is_the_traced_answer(method, backend, case):
         # lean call and by NumPy in the traced one: the start differs in the last bits, the answer by ~1e-12
         np.testing.assert_allclose(lean.x, full.x, rtol=0, atol=1e-9 * np.abs(full.x).max())
         np.testing.assert_allclose(lean.native_iterates[0], full.native_iterates[-1], rtol=0, atol=1e-9 * 100)
+        atol_pose = 1e-9  # the same 1e-9 as x: the pose follows the answer (measured 1.4e-12 in R)
     else:
+        atol_pose = ATOL_P
         np.testing.assert_array_equal(lean.x, full.x)  # the same compiled/NumPy loop: bit for bit
         np.testing.assert_array_equal(lean.iterates[0], full.iterates[-1])
         assert lean.residual_history[0] == full.residual_history[-1]
-    np.testing.assert_allclose(lean.P, full.P, rtol=0, atol=ATOL_P * np.abs(full.P).max())
-    np.testing.assert_allclose(lean.R, full.R, rtol=0, atol=ATOL_P)
-    np.testing.assert_allclose(lean.leg_error, full.leg_error, rtol=0, atol=ATOL_P)
+    np.testing.assert_allclose(lean.P, full.P, rtol=0, atol=atol_pose * np.abs(full.P).max())
+    np.testing.assert_allclose(lean.R, full.R, rtol=0, atol=atol_pose)
+    np.testing.assert_allclose(lean.leg_error, full.leg_error, rtol=0, atol=atol_pose)
     assert lean.residual_history.shape == (1,) and lean.iterates.shape == (1, 8)
     np.testing.assert_allclose(lean.residual_history[0], full.residual_history[-1], rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(lean.dq_residual_history[0], full.dq_residual_history[-1], rtol=1e-6, atol=1e-9)

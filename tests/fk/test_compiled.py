@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numba import njit
 
 from isolator import forward_kinematics, load_geometry
 from isolator.fk import compiled as C
+from isolator.fk import kernels as K
 from isolator.fk import timer as T
+from isolator.fk.euler import euler_leg_jacobian, euler_leg_residual
 from isolator.fk.methods import COMPILED_METHODS, REGISTRY, STATUS_NAMES
 from isolator.fk.reference import paper_initial_guess
 from isolator.kinematics import leg_lengths
-from isolator.model.quadratic import quadratic_system
+from isolator.model.quadratic import jacobian, quadratic_system, residual
 from isolator.quaternion import rotation_from_euler
 from isolator.workspace import chunk_rng, euler_guess_from_dual_quaternion, perturbed_guesses, sample_poses
 
@@ -24,10 +29,11 @@ SAMPLE = [
 ]
 
 #: Norm-wise relative difference allowed between the two backends' iterates. The compiled driver
-#: evaluates f as J(x) x / 2 + C (Eq. 36) and solves by its own Gaussian elimination, the reference by
-#: einsum and LAPACK: both differ in the last bits, and Broyden's rank-one updates (division by
-#: s^T H y, which shrinks with the steps) amplify that; measured: <= 2e-10 on the paper's case for
-#: every method, <= 3e-11 (Newton) and <= 6e-9 (Broyden, Eq. 40 diverging) on the sample.
+#: evaluates f and J from the leg vectors, solves the Newton step in rotated unknowns by a Schur
+#: complement (explicit FMAs), the reference by einsum and LAPACK: both differ in the last bits, and
+#: Broyden's rank-one updates (division by s^T H y, which shrinks with the steps) amplify that;
+#: measured: <= 1.1e-10 on the paper's case for every method, <= 1.8e-11 (Newton) and <= 4.8e-9
+#: (Broyden, Eq. 40 diverging) on the sample.
 RTOL_PAPER = 1e-9
 RTOL_SAMPLE = {"newton_dq": 1e-10, "newton_euler": 1e-10, "broyden": 1e-8, "broyden_paper": 1e-8}
 
@@ -95,3 +101,84 @@ def test_solve_traced_rejects_bad_input():
         C.solve_traced("newton_euler", Q, Cv, G.a, G.b, PAPER_LENGTHS, paper_initial_guess(), 1e-4, 10, 1e6)
     with pytest.raises(ValueError, match="lengths"):
         C.batch_inputs(Q, G.a, G.b, np.ones((2, 5)))
+
+
+# ---- the kernels' pieces against independent routes -----------------------------------------
+_A, _B = np.ascontiguousarray(G.a), np.ascontiguousarray(G.b)
+_Q, _CV = quadratic_system(G, PAPER_LENGTHS)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-2.0, 2.0), min_size=8, max_size=8), st.floats(-50.0, 50.0))
+def test_leg_vector_system_is_the_quadratic_form(x, scale):
+    """f and J from the leg vectors (Eq. 25) equal x^T Q x / 2 + C and x^T Q (Eqs. 32, 35)."""
+    x = np.array(x)
+    x[4:] *= scale
+    f, J = np.empty(8), np.empty((8, 8))
+    r = K.dq_residual_jacobian(_A, _B, _CV, x, f, J)
+    f_ref, J_ref = residual(_Q, _CV, x), jacobian(_Q, x)
+    np.testing.assert_allclose(f, f_ref, rtol=0, atol=1e-12 * max(1.0, np.abs(f_ref).max()))
+    np.testing.assert_allclose(J, J_ref, rtol=0, atol=1e-12 * max(1.0, np.abs(J_ref).max()))
+    assert r == np.abs(f).max()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-30.0, 30.0), min_size=3, max_size=3), st.lists(st.floats(-1.4, 1.4), min_size=3, max_size=3))
+def test_euler_rows_are_the_rotation_matrix_model(p, angles):
+    """[2 v_i | 2 (R a_i x v_i)^T T] equals the Jacobian of Eq. 46 by dR/d(angles) (isolator.fk.euler)."""
+    y = np.r_[np.array(p) + [0.0, 0.0, 100.0], angles]
+    f, J = np.empty(6), np.empty((6, 6))
+    K.euler_residual_jacobian(_A, _B, PAPER_LENGTHS, y, f, J)
+    f_ref, J_ref = euler_leg_residual(G, PAPER_LENGTHS, y), euler_leg_jacobian(G, y)
+    np.testing.assert_allclose(f, f_ref, rtol=0, atol=1e-11 * np.abs(f_ref).max())
+    np.testing.assert_allclose(J, J_ref, rtol=0, atol=1e-12 * np.abs(J_ref).max())
+
+
+def _solve6(Z, r):
+    w = np.zeros(K.WORK_SIZE)
+    w[K._Z : K._Z + 48] = np.pad(Z, ((0, 2), (0, 0))).T.ravel()  # column-major, column stride 8
+    w[K._ZR : K._ZR + 6] = r
+    solved, fallback = _run_solve6(w)
+    return solved, fallback, w[K._ZU : K._ZU + 6].copy()
+
+
+@njit
+def _run_solve6(w):
+    return K._solve6(w)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.0, 1e-5, 1e-9]))
+def test_solve6_against_lapack(seed, squeeze):
+    """The 6 x 6 solve: Schur route for a well-conditioned pivot block, Gauss fallback when B1 is nearly
+    singular (rows squeezed together), both equal to LAPACK within the condition number's rounding."""
+    rng = np.random.default_rng(seed)
+    Z = rng.normal(size=(6, 6))
+    if squeeze:
+        Z[2, 3:] = Z[0, 3:] + squeeze * rng.normal(size=3)  # B1 = Z[0::2, 3:] nearly singular, Z not
+    r = rng.normal(size=6)
+    solved, fallback, u = _solve6(Z, r)
+    u_ref = np.linalg.solve(Z, r)
+    B1 = Z[0::2, 3:]
+    hadamard = abs(np.linalg.det(B1)) / np.prod(np.linalg.norm(B1, axis=1))
+    assert solved and fallback == (hadamard < K.SCHUR_MIN_RATIO)
+    assert fallback or not squeeze
+    err = np.linalg.norm(u - u_ref) / np.linalg.norm(u_ref)
+    # Gauss with pivoting: rounding times cond(Z); the Schur route (no pivoting across the blocks) also
+    # times the row-normalised pivot block's condition number, at most ~3 / SCHUR_MIN_RATIO = 60
+    growth = 1.0 if fallback else np.linalg.cond(B1 / np.linalg.norm(B1, axis=1)[:, None])
+    assert err <= 1e-14 * np.linalg.cond(Z) * growth, (err, np.linalg.cond(Z), growth)
+
+
+def test_solve6_reports_an_exactly_singular_system():
+    Z = np.ones((6, 6))
+    solved, fallback, _ = _solve6(Z, np.ones(6))
+    assert not solved and fallback
+
+
+def test_fallback_count_is_returned_in_the_work_buffer():
+    """The driver writes how many Newton steps took the Gauss fallback to work[-1] (the bench reports it)."""
+    Qc, Cs, a, b, L = C.batch_inputs(_Q, G.a, G.b, PAPER_LENGTHS[None])
+    out, work = np.empty(8), np.empty(K.WORK_SIZE)
+    it, st_, _ = C.solve_one(0, Qc, Cs[0], a, b, L[0], paper_initial_guess(), 1e-4, 100, 1e6, out, work)
+    assert STATUS_NAMES[st_] == "converged" and 0 <= work[-1] <= it

@@ -150,17 +150,19 @@ def test_non_convergence_reported(method):
 
 
 def test_singular_matrix_reported():
-    """An exactly singular Jacobian ends the run with status 'singular' in both backends, no exception."""
+    """An exactly singular Jacobian ends the run with status 'singular' in both backends, no exception.
+
+    At ``x = 0`` every row of J (Eq. 35) is zero: J(x) = x^T Q, and in the compiled driver the leg
+    vectors w_i = 2 q_d + q_r a_i - b_i q_r and the gradients vanish."""
     from isolator.fk.compiled import solve_traced
 
     R, lengths = _case(TEST_P, TEST_EULER)
-    _, C = quadratic_system(G, lengths)
-    Q0 = np.zeros((8, 8, 8))
-    x0 = paper_initial_guess()
-    x, k, hist, its, status, _ = drive(NewtonDQ(Q0), lambda z: residual(Q0, C, z), x0, TerminationCondition())
+    Q, C = quadratic_system(G, lengths)
+    x0 = np.zeros(8)
+    x, k, hist, its, status, _ = drive(NewtonDQ(Q), lambda z: residual(Q, C, z), x0, TerminationCondition())
     assert status == M.STATUS_SINGULAR and k == 0 and np.array_equal(x, x0)
     for method in ("newton_dq", "broyden", "broyden_paper"):
-        it, st, its_c, hist_c = solve_traced(method, Q0, C, G.a, G.b, lengths, x0, 1e-4, 10, 1e6)
+        it, st, its_c, hist_c = solve_traced(method, Q, C, G.a, G.b, lengths, x0, 1e-4, 10, 1e6)
         assert st == M.STATUS_SINGULAR and it == 0 and np.array_equal(its_c[0], x0), method
         assert hist_c[0] == pytest.approx(np.max(np.abs(C)), rel=0, abs=0)
 

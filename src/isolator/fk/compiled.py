@@ -6,23 +6,18 @@ reference :func:`isolator.fk.reference.drive` (residual test ``max|f| <= f_tol``
 iteration limit, NaN/inf guard, divergence guard ``max|x| > x_max``, singular pivot) and the update
 rules of :mod:`isolator.fk.reference`; it is specialised at compile time per method (``code`` of
 :mod:`isolator.fk.methods`) and per trace flag, so the untraced driver the timing study runs has no
-trace code at all. ``f`` and ``J`` are written once per model:
+trace code at all. Its iterates are the reference's to rounding (checked iterate by iterate in
+``tests/fk/test_compiled.py``). Conventions are in ``docs/equations.md``.
 
-* dual quaternions (Eqs. 32, 35, 36): :func:`jac_f`, dense ``J[i, k] = sum_j x_j Q[i, j, k]`` and
-  ``f = J(x) x / 2 + C`` (Eq. 36), so an ``f`` evaluation costs one ``J`` evaluation plus 8 dot
-  products for **every** dual-quaternion method (for this quadratic system the function value is not
-  cheaper than the Jacobian, which is what decides claim F4);
-* the rotation-matrix model (Eqs. 17, 46): :func:`euler_fj`, ``f`` and ``J`` in one pass, 6 x 6.
-
-Linear solves and inverses are one hand-written Gaussian elimination with partial pivoting
-(:func:`_make_gauss_solve`, :func:`_gauss_inverse`; an exactly zero pivot is singular, as LAPACK's
-getrf). The driver allocates nothing: scratch space is a caller-owned work buffer of
-:data:`WORK_SIZE` floats. Its iterates agree with the reference to rounding (checked iterate by
-iterate in ``tests/fk/test_compiled.py``). Conventions are in ``docs/equations.md``.
+The arithmetic (the flat work buffer, ``f`` and ``J`` from the leg vectors, the Newton steps in
+rotated unknowns with a 3 x 3 Schur complement, explicit FMAs) is in :mod:`isolator.fk.kernels`.
+The driver reads its problem from and writes its answer to the work buffer: the only array that
+crosses the call (every array argument of a numba call costs an atomic reference-count increment and
+decrement, ~110 ns for the seven arrays of the earlier signature).
 
 References
 ----------
-Zheng et al. (2023), Eqs. 17, 32-36, 40, 46; Sec. 4.3-4.5.
+Zheng et al. (2023), Eqs. 17, 25-36, 40, 46; Sec. 4.3-4.5.
 """
 
 from __future__ import annotations
@@ -34,13 +29,45 @@ from numba import njit, prange
 from numpy.typing import ArrayLike, NDArray
 
 from . import methods as M
+from .kernels import (  # noqa: F401 (re-exported: the driver's buffer layout and kernels)
+    _CC,
+    _DX,
+    _F,
+    _FN,
+    _H,
+    _INLINE,
+    _J,
+    _JIT,
+    _LANES,
+    _U,
+    _W,
+    _X,
+    _XN,
+    _XP,
+    SCHUR_MIN_RATIO,
+    WORK_SIZE,
+    _copy,
+    _dq_jacobian,
+    _dq_legs,
+    _dq_newton_step,
+    _euler_legs,
+    _euler_newton_step,
+    _gauss_inverse,
+    _gauss_inverse_flat,
+    _max_abs,
+    _pack_joints,
+    _pack_pose,
+    dq_residual_jacobian,
+    euler_residual_jacobian,
+)
 
 FloatArray = NDArray[np.float64]
 
 __all__ = [
     "WORK_SIZE",
-    "jac_f",
-    "euler_fj",
+    "SCHUR_MIN_RATIO",
+    "dq_residual_jacobian",
+    "euler_residual_jacobian",
     "batch_inputs",
     "solve_one",
     "solve_batch",
@@ -49,195 +76,10 @@ __all__ = [
     "solve_sequence",
 ]
 
-#: Length of the float64 work buffer of the driver: three 8 x 8 matrices, eight 8-vectors.
-WORK_SIZE = 6 * 64 + 8 * 8
-
 _NEWTON_DQ = M.METHOD_CODES["newton_dq"]
 _BROYDEN = M.METHOD_CODES["broyden"]
 _BROYDEN_PAPER = M.METHOD_CODES["broyden_paper"]
 _NEWTON_EULER = M.METHOD_CODES["newton_euler"]
-
-
-# ---------------------------------------------------------------------------------------------
-# guards: max|v_i| and finiteness
-# ---------------------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
-def _max_abs(v):  # type: ignore[no-untyped-def]
-    r = 0.0
-    for i in range(v.shape[0]):
-        a = abs(v[i])
-        if not (a <= r):
-            r = a
-    return r
-
-
-@njit(cache=True, error_model="numpy")
-def _finite(v):  # type: ignore[no-untyped-def]
-    for i in range(v.shape[0]):
-        if not np.isfinite(v[i]):
-            return False
-    return True
-
-
-# ---------------------------------------------------------------------------------------------
-# f and J, once per model
-# ---------------------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
-def jac_f(Q, C, x, J, f):  # type: ignore[no-untyped-def]
-    """``J = x^T Q`` (Eq. 35) and ``f = J x / 2 + C`` (Eq. 36) in place; returns ``max|f|`` (NaN-propagating).
-
-    The size is the literal 8 of the dual-quaternion system of Eq. 32, so the compiler unrolls and
-    vectorises.
-    """
-    n = 8
-    for i in range(n):
-        for k in range(n):
-            J[i, k] = 0.0
-        for j in range(n):
-            xj = x[j]
-            for k in range(n):
-                J[i, k] += xj * Q[i, j, k]
-    for i in range(n):
-        acc = 0.0
-        for k in range(n):
-            acc += J[i, k] * x[k]
-        f[i] = 0.5 * acc + C[i]
-    return _max_abs(f)
-
-
-@njit(cache=True, error_model="numpy")
-def euler_fj(a, b, lengths, y, f, J, D):  # type: ignore[no-untyped-def]
-    """Residuals ``|P + R a_i - b_i|^2 - l_i^2`` (Eq. 46, ``R`` by Eq. 17) and their Jacobian; returns ``max|f|``.
-
-    The arithmetic of :func:`isolator.fk.euler.euler_leg_residual` and
-    :func:`isolator.fk.euler.euler_leg_jacobian` in one pass; ``D`` (3, 9) is scratch for ``dR``.
-    """
-    sa, ca = np.sin(y[3]), np.cos(y[3])
-    sb, cb = np.sin(y[4]), np.cos(y[4])
-    sg, cg = np.sin(y[5]), np.cos(y[5])
-    R00 = cb * cg
-    R01 = sa * sb * cg - ca * sg
-    R02 = ca * sb * cg + sa * sg
-    R10 = cb * sg
-    R11 = ca * cg + sa * sb * sg
-    R12 = -sa * cg + ca * sb * sg
-    R20 = -sb
-    R21 = sa * cb
-    R22 = ca * cb
-    # D[j] = dR / d(alpha, beta, gamma)_j, 3 x 3 each, flattened row-major
-    D[0, 0], D[0, 1], D[0, 2] = 0.0, ca * sb * cg + sa * sg, -sa * sb * cg + ca * sg
-    D[0, 3], D[0, 4], D[0, 5] = 0.0, -sa * cg + ca * sb * sg, -ca * cg - sa * sb * sg
-    D[0, 6], D[0, 7], D[0, 8] = 0.0, ca * cb, -sa * cb
-    D[1, 0], D[1, 1], D[1, 2] = -sb * cg, sa * cb * cg, ca * cb * cg
-    D[1, 3], D[1, 4], D[1, 5] = -sb * sg, sa * cb * sg, ca * cb * sg
-    D[1, 6], D[1, 7], D[1, 8] = -cb, -sa * sb, -ca * sb
-    D[2, 0], D[2, 1], D[2, 2] = -cb * sg, -sa * sb * sg - ca * cg, -ca * sb * sg + sa * cg
-    D[2, 3], D[2, 4], D[2, 5] = cb * cg, -ca * sg + sa * sb * cg, sa * sg + ca * sb * cg
-    D[2, 6], D[2, 7], D[2, 8] = 0.0, 0.0, 0.0
-    for i in range(6):
-        a0, a1, a2 = a[i, 0], a[i, 1], a[i, 2]
-        v0 = y[0] + (R00 * a0 + R01 * a1 + R02 * a2) - b[i, 0]
-        v1 = y[1] + (R10 * a0 + R11 * a1 + R12 * a2) - b[i, 1]
-        v2 = y[2] + (R20 * a0 + R21 * a1 + R22 * a2) - b[i, 2]
-        f[i] = (v0 * v0 + v1 * v1 + v2 * v2) - lengths[i] * lengths[i]
-        J[i, 0] = 2.0 * v0
-        J[i, 1] = 2.0 * v1
-        J[i, 2] = 2.0 * v2
-        for j in range(3):
-            w0 = D[j, 0] * a0 + D[j, 1] * a1 + D[j, 2] * a2
-            w1 = D[j, 3] * a0 + D[j, 4] * a1 + D[j, 5] * a2
-            w2 = D[j, 6] * a0 + D[j, 7] * a1 + D[j, 8] * a2
-            J[i, 3 + j] = 2.0 * (v0 * w0 + v1 * w1 + v2 * w2)
-    return _max_abs(f)
-
-
-# ---------------------------------------------------------------------------------------------
-# linear algebra: Gaussian elimination with partial pivoting
-# ---------------------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
-def _pivot_row(A, k, n):  # type: ignore[no-untyped-def]
-    """Partial pivoting: the row ``p >= k`` of the largest ``|A[p, k]|`` (the first of equals); ``-1`` if it is 0 or NaN."""
-    p = k
-    m = abs(A[k, k])
-    for i in range(k + 1, n):
-        a = abs(A[i, k])
-        if a > m:
-            m = a
-            p = i
-    if not (m > 0.0):
-        return -1
-    return p
-
-
-def _make_gauss_solve(n: int) -> Any:
-    """The ``n x n`` solver ``b <- A^{-1} b`` (``A`` destroyed); ``n`` is a compile-time constant (unrolled)."""
-
-    @njit(cache=True, error_model="numpy")
-    def gauss_solve(A, b):  # type: ignore[no-untyped-def]
-        """Gaussian elimination with partial pivoting; False for an exactly zero (or NaN) pivot (LAPACK getrf's ``info > 0``)."""
-        for k in range(n):
-            p = _pivot_row(A, k, n)
-            if p < 0:
-                return False
-            if p != k:
-                for j in range(k, n):
-                    t = A[k, j]
-                    A[k, j] = A[p, j]
-                    A[p, j] = t
-                t = b[k]
-                b[k] = b[p]
-                b[p] = t
-            inv = 1.0 / A[k, k]
-            for i in range(k + 1, n):
-                li = A[i, k] * inv
-                for j in range(k + 1, n):
-                    A[i, j] -= li * A[k, j]
-                b[i] -= li * b[k]
-        for i in range(n - 1, -1, -1):
-            s = b[i]
-            for j in range(i + 1, n):
-                s -= A[i, j] * b[j]
-            b[i] = s / A[i, i]
-        return True
-
-    return gauss_solve
-
-
-_gauss_solve8 = _make_gauss_solve(8)
-_gauss_solve6 = _make_gauss_solve(6)
-
-
-@njit(cache=True, error_model="numpy")
-def _gauss_inverse(A, Ainv):  # type: ignore[no-untyped-def]
-    """``Ainv <- A^{-1}`` (8 x 8) by Gauss-Jordan elimination with partial pivoting; ``A`` is destroyed."""
-    n = 8
-    for i in range(n):
-        for j in range(n):
-            Ainv[i, j] = 1.0 if i == j else 0.0
-    for k in range(n):
-        p = _pivot_row(A, k, n)
-        if p < 0:
-            return False
-        if p != k:
-            for j in range(n):
-                t = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = t
-                t = Ainv[k, j]
-                Ainv[k, j] = Ainv[p, j]
-                Ainv[p, j] = t
-        inv = 1.0 / A[k, k]
-        for j in range(n):
-            A[k, j] *= inv
-            Ainv[k, j] *= inv
-        for i in range(n):
-            if i != k:
-                li = A[i, k]
-                if li != 0.0:
-                    for j in range(n):
-                        A[i, j] -= li * A[k, j]
-                        Ainv[i, j] -= li * Ainv[k, j]
-    return True
 
 
 # ---------------------------------------------------------------------------------------------
@@ -246,12 +88,16 @@ def _gauss_inverse(A, Ainv):  # type: ignore[no-untyped-def]
 def _make_driver(method: int, traced: bool) -> Any:
     """The compiled driver of one method (a code of :data:`isolator.fk.methods.METHOD_CODES`).
 
-    ``drive(Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out, work,
-    trace) -> (iterations, status, max|f| at the returned iterate)``; the returned iterate goes to
-    ``out``. ``x0``/``out`` are in the method's unknowns (``x``, 8, or ``y``, 6). With ``traced``,
-    row ``k`` of ``trace`` (``(max_iter + 1, n + 1)``) receives ``x_k`` and ``max|f(x_k)|``; without,
+    ``drive(work, f_tol, max_iter, x_max, restart_after, skip_tol, trace) -> (iterations, status,
+    max|f| at the returned iterate)``. Its inputs are in the work buffer (:func:`_pack_joints`,
+    :func:`_pack_pose`: joints, ``C``, ``l_i^2``, ``x_0`` in the method's unknowns, ``x``, 8, or ``y``,
+    6), the returned iterate too (at ``_X``): the only array crossing the call is ``work`` (every array
+    argument of a numba call costs an atomic reference-count increment and decrement, ~110 ns for the
+    seven arrays of the earlier signature). With ``traced``, row
+    ``k`` of ``trace`` (``(max_iter + 1, n + 1)``) receives ``x_k`` and ``max|f(x_k)|``; without,
     ``trace`` is never touched (the code is not compiled in). ``method`` and ``traced`` are
     compile-time constants, so every specialisation contains only its own update rule.
+    ``work[WORK_SIZE - 1]`` returns the number of steps that took the Gauss fallback of :func:`_solve6`.
     """
     euler = method == _NEWTON_EULER
     newton = method in (_NEWTON_DQ, _NEWTON_EULER)
@@ -259,78 +105,76 @@ def _make_driver(method: int, traced: bool) -> Any:
     good = method == _BROYDEN
     n = 6 if euler else 8
 
-    @njit(cache=True, error_model="numpy")
-    def drive(Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out, work, trace):  # type: ignore[no-untyped-def]
-        nn = n * n
-        J = work[0:nn].reshape((n, n))
-        A = work[64 : 64 + nn].reshape((n, n))  # A_k^{-1} (Eq. 40) or H_k (Broyden)
-        D = work[128:155].reshape((3, 9))
-        v = work[384:448]
-        x, f, xn, fn = v[0:n], v[8 : 8 + n], v[16 : 16 + n], v[24 : 24 + n]
-        dx, u, w, xprev = v[32 : 32 + n], v[40 : 40 + n], v[48 : 48 + n], v[56 : 56 + n]
-        for i in range(n):
-            x[i] = x0[i]
-            if paper:
-                xprev[i] = x0[i]
+    @njit(**_JIT)
+    def drive(w, f_tol, max_iter, x_max, restart_after, skip_tol, trace):  # type: ignore[no-untyped-def]
+        fallbacks = 0
+        if paper:
+            _copy(w, _X, _XP, n)
         if euler:
-            r = euler_fj(a, b, lengths, x, f, J, D)
-            ok = _finite(f) and _finite(J.ravel())
+            r = _euler_legs(w, _X, _F)
         else:
-            r = jac_f(Q, C, x, J, f)
-            ok = _finite(f)
+            r = _dq_legs(w, _X, _F, True)
+        ok = np.isfinite(r)
         if traced:
             for i in range(n):
-                trace[0, i] = x[i]
+                trace[0, i] = w[_X + i]
             trace[0, n] = r
         status = M.STATUS_MAX_ITER
         it = max_iter
         if not ok:
             status, it = M.STATUS_NONFINITE, 0
-        elif (paper or good) and not _gauss_inverse(J, A):
-            status, it = M.STATUS_SINGULAR, 0
-        else:
+        elif paper or good:
+            _dq_jacobian(w, _X)
+            if not _gauss_inverse_flat(w, _J, _H):
+                status, it = M.STATUS_SINGULAR, 0
+        if status == M.STATUS_MAX_ITER:
             bad = 0
             for k in range(max_iter):
                 if r <= f_tol:
                     status, it = M.STATUS_CONVERGED, k
                     break
-                # ---- the update rule: x_{k+1} into xn
+                # ---- the update rule: x_{k+1} into _XN
                 if newton:  # Eq. 33 / Sec. 4.4
-                    for i in range(n):
-                        dx[i] = f[i]
-                    solved = _gauss_solve6(J, dx) if euler else _gauss_solve8(J, dx)
+                    if euler:
+                        solved, fb = _euler_newton_step(w)
+                    else:
+                        solved, fb = _dq_newton_step(w)
+                    if fb:
+                        fallbacks += 1
                     if not solved:
                         status, it = M.STATUS_SINGULAR, k
                         break
                     for i in range(n):
-                        xn[i] = x[i] - dx[i]
+                        w[_XN + i] = w[_X + i] - w[_DX + i]
                 elif paper:  # Eq. 40; s^T U^-1 multiplied out, the rank-one product as s (s^T U^-1 A^-1)
                     if k >= 1:
                         ss = 0.0
                         sx = 0.0
                         sd = 0.0
                         for i in range(n):
-                            dx[i] = x[i] - xprev[i]
-                            ss += dx[i] * dx[i]
-                            sx += dx[i] * x[i]
-                            sd += dx[i] * (x[i] - 2.0 * xprev[i])
+                            di = w[_X + i] - w[_XP + i]
+                            w[_DX + i] = di
+                            ss += di * di
+                            sx += di * w[_X + i]
+                            sd += di * (w[_X + i] - 2.0 * w[_XP + i])
                         c = -(1.0 + sx / sd) / (2.0 * ss)
                         den = 1.0
                         for i in range(n):
-                            u[i] = c * dx[i]
-                            den += u[i] * dx[i]
-                        for j in range(n):  # w = s^T U^-1 A^-1
-                            w[j] = 0.0
+                            w[_U + i] = c * w[_DX + i]
+                            den += w[_U + i] * w[_DX + i]
+                        for j in range(n):  # s^T U^-1 A^-1
+                            w[_W + j] = 0.0
                         for i in range(n):
-                            si = u[i]
+                            si = w[_U + i]
                             for j in range(n):
-                                w[j] += si * A[i, j]
+                                w[_W + j] += si * w[_H + 8 * i + j]
                         fin = True
                         for i in range(n):
-                            si = dx[i] / den
+                            si = w[_DX + i] / den
                             for j in range(n):
-                                A[i, j] -= si * w[j]
-                                if not np.isfinite(A[i, j]):
+                                h = w[_H + 8 * i + j] - si * w[_W + j]
+                                w[_H + 8 * i + j] = h
+                                if not np.isfinite(h):
                                     fin = False
                         if not fin:
                             status, it = M.STATUS_NONFINITE, k
@@ -338,38 +182,39 @@ def _make_driver(method: int, traced: bool) -> Any:
                     for i in range(n):
                         acc = 0.0
                         for j in range(n):
-                            acc += A[i, j] * C[j]
-                        xn[i] = 0.5 * x[i] - acc
+                            acc += w[_H + 8 * i + j] * w[_CC + j]
+                        w[_XN + i] = 0.5 * w[_X + i] - acc
                 else:  # Broyden, ours: x_{k+1} = x_k - H_k f_k
                     for i in range(n):
                         acc = 0.0
                         for j in range(n):
-                            acc += A[i, j] * f[j]
-                        dx[i] = -acc
-                        xn[i] = x[i] + dx[i]
+                            acc += w[_H + 8 * i + j] * w[_F + j]
+                        w[_DX + i] = -acc
+                        w[_XN + i] = w[_X + i] - acc
                 # ---- the guards
-                if not _finite(xn):
+                rx = _max_abs(w, _XN, n)
+                if not np.isfinite(rx):
                     status, it = M.STATUS_NONFINITE, k
                     break
-                if _max_abs(xn) > x_max:
+                if rx > x_max:
                     status, it = M.STATUS_DIVERGED, k
                     break
                 if euler:
-                    rn = euler_fj(a, b, lengths, xn, fn, J, D)
-                    ok = _finite(fn) and _finite(J.ravel())
+                    rn = _euler_legs(w, _XN, _FN)
                 else:
-                    rn = jac_f(Q, C, xn, J, fn)  # broyden_paper: for the eps test only
-                    ok = _finite(fn)
-                if not ok:
+                    rn = _dq_legs(w, _XN, _FN, newton)  # broyden_paper: for the eps test only
+                if not np.isfinite(rn):
                     status, it = M.STATUS_NONFINITE, k
                     break
-                if good:  # restart (fresh J(x_{k+1})^-1, J from jac_f above) or the rank-one update
+                if good:  # restart (fresh J(x_{k+1})^-1) or the rank-one update
                     if rn < r:
                         bad = 0
                     else:
                         bad += 1
                     if bad >= restart_after:
-                        if not _gauss_inverse(J, A):
+                        _dq_legs(w, _XN, _FN, True)
+                        _dq_jacobian(w, _XN)
+                        if not _gauss_inverse_flat(w, _J, _H):
                             status, it = M.STATUS_SINGULAR, k
                             break
                         bad = 0
@@ -380,39 +225,36 @@ def _make_driver(method: int, traced: bool) -> Any:
                         for i in range(n):
                             acc = 0.0
                             for j in range(n):
-                                acc += A[i, j] * (fn[j] - f[j])
-                            u[i] = acc
-                            den += dx[i] * acc
-                            nd += dx[i] * dx[i]
+                                acc += w[_H + 8 * i + j] * (w[_FN + j] - w[_F + j])
+                            w[_U + i] = acc
+                            den += w[_DX + i] * acc
+                            nd += w[_DX + i] * w[_DX + i]
                             nh += acc * acc
                         if abs(den) > skip_tol * np.sqrt(nd) * np.sqrt(nh):
                             for j in range(n):
-                                w[j] = 0.0
+                                w[_W + j] = 0.0
                             for i in range(n):
-                                di = dx[i]
+                                di = w[_DX + i]
                                 for j in range(n):
-                                    w[j] += di * A[i, j]
+                                    w[_W + j] += di * w[_H + 8 * i + j]
                             for i in range(n):
-                                ci = (dx[i] - u[i]) / den
+                                ci = (w[_DX + i] - w[_U + i]) / den
                                 for j in range(n):
-                                    A[i, j] += ci * w[j]
+                                    w[_H + 8 * i + j] += ci * w[_W + j]
                 # ---- accept x_{k+1}
                 if paper:
-                    for i in range(n):
-                        xprev[i] = x[i]
-                for i in range(n):
-                    x[i] = xn[i]
-                    f[i] = fn[i]
+                    _copy(w, _X, _XP, n)
+                _copy(w, _XN, _X, n)
+                _copy(w, _FN, _F, n)
                 r = rn
                 if traced:
                     for i in range(n):
-                        trace[k + 1, i] = x[i]
+                        trace[k + 1, i] = w[_X + i]
                     trace[k + 1, n] = r
             else:
                 if r <= f_tol:
                     status = M.STATUS_CONVERGED
-        for i in range(n):
-            out[i] = x[i]
+        w[WORK_SIZE - 1] = fallbacks
         return it, status, r
 
     return drive
@@ -498,13 +340,14 @@ def solve_traced(
     if x0.shape != (n,):
         raise ValueError(f"x0 must have shape ({n},) for {method}; got {x0.shape}")
     trace = np.full((int(max_iter) + 1, n + 1), np.nan)
-    out = np.empty(n)
-    it, st, _ = _TRACED[code](
-        np.ascontiguousarray(Q, dtype=float), np.ascontiguousarray(C, dtype=float),
+    work = np.empty(WORK_SIZE)
+    _prepare(
         np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float),
-        np.ascontiguousarray(lengths, dtype=float), x0, float(f_tol), int(max_iter), float(x_max),
-        int(restart_after), float(skip_tol), out, np.empty(WORK_SIZE), trace,
+        np.ascontiguousarray(C, dtype=float), np.ascontiguousarray(lengths, dtype=float), x0, work,
     )  # fmt: skip
+    it, st, _ = _TRACED[code](
+        work, float(f_tol), int(max_iter), float(x_max), int(restart_after), float(skip_tol), trace
+    )
     it = int(it)
     return it, int(st), trace[: it + 1, :n].copy(), trace[: it + 1, n].copy()
 
@@ -512,18 +355,44 @@ def solve_traced(
 # ---------------------------------------------------------------------------------------------
 # the lean API (``forward_kinematics(trace=False)``) and the batch (``forward_kinematics_batch``)
 # ---------------------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
-def _solve_opts(method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out, work):  # type: ignore[no-untyped-def]
-    """:func:`solve_one` with the ``broyden`` options ``restart_after``, ``skip_tol`` passed through."""
-    no_trace = work[:0].reshape((0, 9))  # untraced drivers never touch it
-    args = (Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out, work, no_trace)
+@njit(**_JIT)
+def _prepare(a, b, C, lengths, x0, work):  # type: ignore[no-untyped-def]
+    """:func:`_pack_joints` and :func:`_pack_pose` from Python (the traced solve)."""
+    _pack_joints(a, b, work)
+    _pack_pose(C, lengths, x0, x0.shape[0], work)
+
+
+@njit(**_INLINE)
+def solve_packed(method, C, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out, work):  # type: ignore[no-untyped-def]
+    """One untraced solve on a work buffer whose joints are packed (:func:`_pack_joints`): the pose's
+    ``C``, ``lengths`` and ``x0`` in, the returned iterate to ``out``; ``(iterations, status, max|f|)``.
+
+    The driver is chosen by ``method`` (a code of :data:`isolator.fk.methods.METHOD_CODES`); every
+    consumer of many poses (:func:`solve_many`, :func:`solve_sequence`, the timing study's
+    :func:`isolator.fk.timer.time_solves`) packs the joints once and calls this per pose.
+    """
+    n = out.shape[0]
+    _pack_pose(C, lengths, x0, n, work)
     if method == _NEWTON_DQ:
-        return _drive_newton_dq(*args)
-    if method == _BROYDEN:
-        return _drive_broyden(*args)
-    if method == _BROYDEN_PAPER:
-        return _drive_broyden_paper(*args)
-    return _drive_newton_euler(*args)
+        it, st, r = _drive_newton_dq(work, f_tol, max_iter, x_max, restart_after, skip_tol, work)
+    elif method == _BROYDEN:
+        it, st, r = _drive_broyden(work, f_tol, max_iter, x_max, restart_after, skip_tol, work)
+    elif method == _BROYDEN_PAPER:
+        it, st, r = _drive_broyden_paper(work, f_tol, max_iter, x_max, restart_after, skip_tol, work)
+    else:
+        it, st, r = _drive_newton_euler(work, f_tol, max_iter, x_max, restart_after, skip_tol, work)
+    for i in range(n):
+        out[i] = work[_X + i]
+    return it, st, r
+
+
+@njit(**_JIT)
+def _solve_opts(method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out, work):  # type: ignore[no-untyped-def]
+    """One untraced solve from scratch (joints packed here); ``broyden``'s ``restart_after``, ``skip_tol``
+    passed through. ``Q`` is not read (the leg vectors replace it). ``x0``/``out`` in the method's
+    unknowns; returns ``(iterations, status, max|f|)``."""
+    _pack_joints(a, b, work)
+    return solve_packed(method, C, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out, work)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
@@ -532,39 +401,33 @@ def solve_many(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_after
     n = X0.shape[0]
     for blk in prange(n_blocks):
         work = np.empty(WORK_SIZE)
+        _pack_joints(a, b, work)
         lo = blk * n // n_blocks
         hi = (blk + 1) * n // n_blocks
         for p in range(lo, hi):
-            it, st, r = _solve_opts(
-                method, Q, Cs[p], a, b, L[p], X0[p], f_tol, max_iter, x_max, restart_after, skip_tol, out[p], work
+            it, st, r = solve_packed(
+                method, Cs[p], L[p], X0[p], f_tol, max_iter, x_max, restart_after, skip_tol, out[p], work
             )
             iters[p] = it
             status[p] = st
             res[p] = r
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def solve_sequence(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, restart_after, skip_tol, out, iters, status, res):  # type: ignore[no-untyped-def]  # fmt: skip
     """A trajectory, in order: pose ``p`` starts from the answer of pose ``p - 1`` when that one passed the
     residual test, else from its own ``X0[p]`` (pose 0 always from ``X0[0]``)."""
     work = np.empty(WORK_SIZE)
-    x0 = np.empty(X0.shape[1])
+    _pack_joints(a, b, work)
     for p in range(X0.shape[0]):
-        if p > 0 and status[p - 1] == M.STATUS_CONVERGED:
-            for i in range(x0.shape[0]):
-                x0[i] = out[p - 1, i]
-        else:
-            for i in range(x0.shape[0]):
-                x0[i] = X0[p, i]
-        it, st, r = _solve_opts(
-            method, Q, Cs[p], a, b, L[p], x0, f_tol, max_iter, x_max, restart_after, skip_tol, out[p], work
-        )
+        x0 = out[p - 1] if p > 0 and status[p - 1] == M.STATUS_CONVERGED else X0[p]
+        it, st, r = solve_packed(method, Cs[p], L[p], x0, f_tol, max_iter, x_max, restart_after, skip_tol, out[p], work)
         iters[p] = it
         status[p] = st
         res[p] = r
 
 
-@njit(cache=True, error_model="numpy")
+@njit(**_JIT)
 def solve_one(method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, out, work):  # type: ignore[no-untyped-def]
     """One untraced solve by method code (:data:`isolator.fk.methods.METHOD_CODES`); ``broyden`` with its defaults.
 

@@ -4,9 +4,10 @@ The timer is the CPU time-stamp counter (``llvm.readcyclecounter``, fenced by ``
 inside the compiled loop (:func:`time_solves`), so no Python call overhead and no JIT compilation
 enters; ticks are converted to nanoseconds with a frequency calibrated against
 ``time.perf_counter_ns`` (:func:`tick_frequency_hz`). What is timed is one call of the untraced
-compiled driver (:func:`isolator.fk.compiled.solve_one`) on precomputed inputs: ``(Q, C)`` for the
-dual-quaternion methods (``Q`` depends on the joints only, ``C_i = |a_i|^2 + |b_i|^2 - l_i^2``),
-``(a, b, l)`` for ``newton_euler``, and the initial guess in the method's own unknowns. Building ``C``
+compiled driver (:func:`isolator.fk.compiled.solve_packed`) on precomputed inputs: the joints packed
+once per geometry, ``C`` for the dual-quaternion methods (``C_i = |a_i|^2 + |b_i|^2 - l_i^2``), ``l``
+for ``newton_euler``, and the initial guess in the method's own unknowns; copying them into the work
+buffer and the answer out of it is inside the timed region. Building ``C``
 (6 subtractions), converting the guess, decoding the pose and the IK verification are outside the
 timed region for every method alike. :func:`flops_per_iteration` counts the arithmetic of one update
 (the limit beside the measured time).
@@ -31,7 +32,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 from numpy.typing import NDArray
 
-from .compiled import WORK_SIZE, batch_inputs, solve_batch, solve_one
+from .compiled import WORK_SIZE, _pack_joints, batch_inputs, solve_batch, solve_packed
 from .methods import COMPILED_METHODS, METHOD_CODES, REGISTRY
 
 FloatArray = NDArray[np.float64]
@@ -150,14 +151,16 @@ def time_solves(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, warmup, repe
     """
     n = X0.shape[0]
     work = np.empty(WORK_SIZE)
+    _pack_joints(a, b, work)  # once per geometry, as every batch consumer does
     tk = np.empty(max(repeats, 1))
     for p in range(n):
+        c, lp, x0, xo = Cs[p], L[p], X0[p], out[p]
         for _ in range(warmup):
-            solve_one(method, Q, Cs[p], a, b, L[p], X0[p], f_tol, max_iter, x_max, out[p], work)
+            solve_packed(method, c, lp, x0, f_tol, max_iter, x_max, 1, 1e-12, xo, work)
         it, st, r = 0, 0, 0.0
         for q in range(repeats):
             t0 = read_ticks()
-            it, st, r = solve_one(method, Q, Cs[p], a, b, L[p], X0[p], f_tol, max_iter, x_max, out[p], work)
+            it, st, r = solve_packed(method, c, lp, x0, f_tol, max_iter, x_max, 1, 1e-12, xo, work)
             t1 = read_ticks()
             tk[q] = t1 - t0
         iters[p] = it
@@ -193,74 +196,78 @@ def time_spin(n, repeats, sink):
 # ---------------------------------------------------------------------------------------------
 # operation counts of one update (the arithmetic limit beside the measured time)
 # ---------------------------------------------------------------------------------------------
-def _gauss_flops(n: int) -> int:
-    """Flops of Gaussian elimination with one right-hand side (as in :func:`isolator.fk.compiled._make_gauss_solve`)."""
-    elim = sum(1 + (n - k - 1) * (1 + 2 * (n - k - 1) + 2) for k in range(n))  # 1/pivot, l_i, row, rhs
-    back = sum(2 * (n - i - 1) + 1 for i in range(n))
-    return elim + back
-
-
 def _gauss_jordan_flops(n: int) -> int:
-    """Flops of the Gauss-Jordan inverse of :func:`isolator.fk.compiled._gauss_inverse` (dense, no zero skipping)."""
+    """Flops of the Gauss-Jordan inverse of :func:`isolator.fk.compiled._gauss_inverse_flat` (dense, no zero skipping)."""
     return n * (1 + 2 * n + (n - 1) * 4 * n)
 
 
-def flops_per_iteration(method: str, n_dq: int = 8) -> dict[str, int]:
-    """Floating-point operations of one update of the compiled driver, by part (multiply and add count 1 each).
+#: Flops of :func:`isolator.fk.compiled._solve6` on its Schur route (adjugates, the Hadamard test, the
+#: scaled Schur complement, two reciprocals, the two back-substitutions).
+SOLVE6_FLOPS = 283
+
+#: Flops of :func:`isolator.fk.compiled._dq_legs` over the six legs: without / with the gradients.
+DQ_F_FLOPS = 243
+DQ_F_GRAD_FLOPS = 435
+
+
+def flops_per_iteration(method: str) -> dict[str, int]:
+    """Floating-point operations of one update of the compiled driver, by part (``+ - * /`` and ``sqrt``
+    count 1 each, a fused multiply-add 2).
+
+    Counted from the code of :mod:`isolator.fk.compiled` for the six real legs (the two padding lanes
+    the SIMD loops also compute are not counted); ``tests/fk/test_timer.py`` re-counts every total and
+    the leg and solve parts by running the kernels' Python source on a counting float.
 
     Parameters
     ----------
     method : str
         One of :data:`COMPILED_METHODS`.
-    n_dq : int
-        Unknowns of the dual-quaternion system (8).
 
     Returns
     -------
     dict
-        Parts and ``total``; ``broyden`` is counted without restarts (a restart adds
-        ``gauss_jordan_inverse``) and ``newton_euler`` counts its 6 sin/cos separately
-        (``transcendentals``, not in ``total``).
+        Parts and ``total``; ``broyden`` is counted for a rank-one update (a restart instead costs the
+        gradients, the 8 x 8 Jacobian and ``gauss_jordan_inverse``), ``broyden_paper`` for an update
+        ``k >= 1`` (update 0 has no inverse update), and ``newton_euler`` counts its 6 sin/cos
+        separately (``transcendentals``, not in ``total``).
 
     Raises
     ------
     ValueError
         Unknown ``method``.
     """
-    n = n_dq
-    jac = n * n * n * 2  # J[i,k] += x_j Q[i,j,k]
-    f_from_j = n * (2 * n + 2)  # dot(J_i, x), *0.5, + C_i
-    f_eval = jac + f_from_j
+    n = 8
     if method == "newton_dq":
-        parts = {"jacobian_and_f_eq36": f_eval, "gauss_solve": _gauss_flops(n), "step": n}
+        parts = {
+            "f_and_gradients_from_leg_vectors": DQ_F_GRAD_FLOPS,
+            "rotated_rows_and_back_rotation": 592,  # q_r^* q_d, rho_0, sigma_0; per leg q_r^* w_i, q_r^* g_i
+            "schur_solve_6x6": SOLVE6_FLOPS,
+            "step": n,
+        }
     elif method == "broyden":
         parts = {
-            "f_eq36": f_eval,
+            "f_from_leg_vectors": DQ_F_FLOPS,
             "H_times_f_and_step": n * 2 * n + n,
-            "y_Hy_den_norms": n + n * 2 * n + 3 * 2 * n + 2,
-            "rank_one_update": n * 2 * n + n * (2 + 2 * n),
+            "y_Hy_den_norms_skip_test": 244,
+            "rank_one_update": 2 * n * 2 * n + 2 * n,
         }
     elif method == "broyden_paper":
         parts = {
-            "s_and_dots": n + 3 * 2 * n + n,
+            "s_and_dots": 9 * n,
             "sU_and_den": 4 + 3 * n,
             "sU_times_Ainv": n * 2 * n,
             "Ainv_rank_one": n * (1 + 2 * n),
             "x_update": n * (2 * n + 2),
-            "f_for_eps_test_only": f_eval,
+            "f_for_eps_test_only": DQ_F_FLOPS,
         }
     elif method == "newton_euler":
-        m = 6
-        rot = 9 * 3 + 27 * 2  # R and dR/dangles from sin/cos products (approximate)
-        legs = m * (3 * 6 + 3 + 6 + 3 + 3 * (3 * 5 + 6))
         parts = {
-            "rotation_and_derivatives": rot,
-            "f_and_jacobian_6_legs": legs,
-            "gauss_solve": _gauss_flops(m),
-            "step": m,
+            "rotation_legs_and_rows": 261,  # R (Eq. 17), R a_i, v_i, m_i = R a_i x v_i, f_i
+            "schur_solve_6x6": SOLVE6_FLOPS,
+            "inverse_euler_rates": 9,
+            "step": 6,
         }
-        out = dict(parts, total=sum(parts.values()), transcendentals=6)
-        return out
+        return dict(parts, total=sum(parts.values()), transcendentals=6)
     else:
         raise ValueError(f"method must be one of {', '.join(COMPILED_METHODS)}; got {method!r}")
     return dict(parts, total=sum(parts.values()))
