@@ -42,6 +42,7 @@ timing:                     # fk_timing stage (claim F4)
   condition_bins: 4         # quantile bins of the Jacobian condition number
   bootstrap: {resamples: 100, level: 0.95, seed: 1}
   paper_case_repeats: 10000 # timed single solves of the paper's test case
+  tracking: {duration_s: 1, rate_hz: 1000, fill: 0.4}   # a 1 kHz Lissajous path, warm-started FK (inside the leg range)
 
 claims:
   registry: config/claims.yaml

@@ -98,6 +98,6 @@ def test_interrupted_runs_resume_to_the_same_outputs(baseline, tmp_path):
     work = copy_workflow(tmp_path)
     _interrupt(work, signal.SIGTERM, "results/model/Q.npz")
     # an output of the later stages, so the second kill lands in the resumed run's own jobs
-    _interrupt(work, signal.SIGKILL, "results/timing/fk_study.csv", "--rerun-incomplete")
+    _interrupt(work, signal.SIGKILL, "results/timing/fk_study.npz", "--rerun-incomplete")
     _quick_run(work, "--rerun-incomplete")
     assert differences(baseline, work) == []

@@ -38,8 +38,9 @@ VOLATILE: dict[str, str | frozenset[str]] = {
     "results/report/report_pages.json": frozenset({"pages", "main_pages", "within_limits"}),
     # executed notebooks carry papermill's start/end times and durations in their metadata
     "results/notebooks/*.ipynb": ALL,
-    # timing columns/keys of any table or JSON file (fk_timing chunks and merges, benchmarks), also
-    # inside JSON-valued CSV cells (the ledger's reproduced_value), and provenance fields
+    # timing columns/keys of any table or JSON file (fk_timing: the time_ns array of the .npz chunks and
+    # study, the time_* columns of summary/ratios/paper_case/tracking.csv; benchmarks), also inside
+    # JSON-valued CSV cells (the ledger's reproduced_value), and provenance fields
     "results/*": frozenset(
         {
             "*seconds*",

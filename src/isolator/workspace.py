@@ -49,6 +49,7 @@ __all__ = [
     "chunk_rng",
     "draw_poses",
     "fibonacci_directions",
+    "lissajous_path",
     "quaternion_from_rotvec_deg",
     "sample_poses",
     "jacobian_condition",
@@ -442,6 +443,65 @@ def euler_guess_from_dual_quaternion(x0: ArrayLike) -> FloatArray:
     """``y_0 = (P, alpha, beta, gamma)`` (mm, radians, Eq. 17) of dual-quaternion guesses (n, 8) -> (n, 6)."""
     P0, R0 = pose_from_dual_quaternion(np.asarray(x0, dtype=float))
     return np.concatenate([P0, euler_from_rotation(R0)], axis=-1)
+
+
+def lissajous_path(
+    position_box: Mapping[str, Sequence[float]],
+    orientation_bound_deg: float,
+    n: int = 1000,
+    rate_hz: float = 1000.0,
+    fill: float = 0.8,
+) -> tuple[FloatArray, FloatArray]:
+    r"""A smooth trajectory through the workspace, sampled at ``rate_hz``: a Lissajous figure in all six coordinates.
+
+    At ``t_k = k / rate_hz`` (``k = 0 .. n - 1``, seconds) the position is the box centre plus
+    ``fill`` times the box half-widths times ``(sin(2 pi t), sin(4 pi t + 0.5), sin(6 pi t + 1))`` and
+    the Euler angles of Eq. 17 are ``fill * orientation_bound_deg`` times ``(sin(4 pi t), sin(6 pi t +
+    0.3), sin(2 pi t + 0.7))``: frequencies 1, 2, 3 Hz, one period in 1 s. The tracking case of the
+    timing study and of ``bench/fk_bench.py`` (a controller's FK at 1 kHz).
+
+    Parameters
+    ----------
+    position_box : mapping
+        ``{x, y, z: [low, high]}``, mm.
+    orientation_bound_deg : float
+        Bound of each Euler angle, degrees (``(0, 90)``).
+    n : int
+        Samples (>= 2).
+    rate_hz : float
+        Sampling rate, Hz (> 0).
+    fill : float
+        Share of the box half-widths and of the bound the path spans (``(0, 1]``).
+
+    Returns
+    -------
+    P : ndarray, shape (n, 3)
+        Positions, mm.
+    R : ndarray, shape (n, 3, 3)
+        Rotations (Eq. 17).
+
+    Raises
+    ------
+    ValueError
+        A bad box, bound, ``n``, ``rate_hz`` or ``fill``; one line naming it.
+    """
+    box = _box(position_box)
+    bound = float(orientation_bound_deg)
+    if not 0.0 < bound < 90.0:
+        raise ValueError(f"orientation_bound_deg must be in (0, 90) degrees; got {orientation_bound_deg!r}")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+        raise ValueError(f"n must be an integer >= 2; got {n!r}")
+    if not (np.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"rate_hz must be finite and > 0 (Hz); got {rate_hz!r}")
+    if not 0.0 < float(fill) <= 1.0:
+        raise ValueError(f"fill must be in (0, 1]; got {fill!r}")
+    t = np.arange(n) / float(rate_hz)
+    (cx, cy, cz), (hx, hy, hz) = box.mean(axis=1), float(fill) * np.ptp(box, axis=1) / 2
+    w = 2 * np.pi
+    P = np.stack([cx + hx * np.sin(w * 1 * t), cy + hy * np.sin(w * 2 * t + 0.5), cz + hz * np.sin(w * 3 * t + 1.0)], 1)
+    amp = float(fill) * bound
+    eul = np.stack([amp * np.sin(w * 2 * t), amp * np.sin(w * 3 * t + 0.3), amp * np.sin(w * 1 * t + 0.7)], 1)
+    return P, rotation_from_euler(eul, degrees=True)
 
 
 def fibonacci_directions(n: int) -> FloatArray:

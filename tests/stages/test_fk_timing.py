@@ -9,10 +9,11 @@ import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
+from isolator.io import write_csv
 from isolator.kinematics import leg_lengths
 from isolator.ledger import load_registry
 from isolator.quaternion import pose_from_dual_quaternion
-from isolator.stages.fk_timing import concat_chunk_tables, run, run_merge
+from isolator.stages.fk_timing import ROW_COLUMNS, read_rows, run, run_merge, write_rows
 from isolator.stages.fk_timing_summary import pair_ratios, summarize
 from isolator.workspace import chunk_rng, perturbed_guesses, sample_poses
 
@@ -91,12 +92,25 @@ def test_summary_statistics_recomputed_from_rows():
 
 @pytest.mark.slow
 def test_one_chunk_of_the_quick_profile_end_to_end(workflow_copy):
-    proc = run_snakemake(workflow_copy, "--configfile", "config/quick.yaml", "--", "results/timing/chunk_1.csv")
+    proc = run_snakemake(workflow_copy, "--configfile", "config/quick.yaml", "--", "results/timing/chunk_1.npz")
     assert proc.returncode == 0, proc.stderr[-3000:]
-    rows = pd.read_csv(workflow_copy / "results" / "timing" / "chunk_1.csv")
+    rows = read_rows(str(workflow_copy / "results" / "timing" / "chunk_1.npz"))
     assert len(rows) == 100 * 2 * 4
     assert set(rows["guess"]) == {"paper", "perturbed"} and rows["pose"].min() == 100
     assert (workflow_copy / "logs" / "timing" / "fk_timing_chunk_1.log").exists()
+
+
+def _old_csv_study(parts: list[pd.DataFrame], tmp_path: Path) -> pd.DataFrame:
+    """The study table as the stage built it before the binary rows: 17-digit CSV chunks, texts
+    concatenated under one header, read back by pandas (whose default float parser is exact)."""
+    texts = []
+    for i, p in enumerate(parts):
+        path = tmp_path / f"chunk_{i}.csv"
+        write_csv(path, p)
+        lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+        texts.append("".join(lines if i == 0 else lines[1:]))
+    (tmp_path / "study.csv").write_text("".join(texts), encoding="utf-8")
+    return pd.read_csv(tmp_path / "study.csv")
 
 
 def test_merge_of_two_chunks(paper_geometry, tmp_path):
@@ -104,15 +118,17 @@ def test_merge_of_two_chunks(paper_geometry, tmp_path):
         run(i, 2, paper_geometry, WS, dict(TC, poses_per_chunk=10), GUESS, 1e-4, 100, progress=False)[0]
         for i in range(2)
     ]
-    texts = []
-    for i, p in enumerate(parts):
-        path = tmp_path / f"chunk_{i}.csv"
-        p.to_csv(path, index=False)
-        texts.append(path.read_text())
-    study = concat_chunk_tables(texts)
-    assert study.count("chunk,pose,") == 1 and study.splitlines()[0] == texts[0].splitlines()[0]
-    (tmp_path / "study.csv").write_text(study)
-    rows = pd.read_csv(tmp_path / "study.csv")
+    paths = [str(tmp_path / f"chunk_{i}.npz") for i in range(2)]
+    for path, p in zip(paths, parts, strict=True):
+        write_rows(path, p)
+    rows = read_rows(paths)
+    # the binary rows are the in-memory tables exactly (values, dtypes, order) ...
+    pd.testing.assert_frame_equal(rows, pd.concat(parts, ignore_index=True), check_exact=True)
+    # ... and the table the old CSV path gave (17 digits read back exactly)
+    pd.testing.assert_frame_equal(rows, _old_csv_study(parts, tmp_path), check_exact=True)
+    write_rows(str(tmp_path / "study.npz"), rows)
+    pd.testing.assert_frame_equal(read_rows(str(tmp_path / "study.npz")), rows, check_exact=True)
+    assert list(rows.columns) == list(ROW_COLUMNS)
     assert len(rows) == 2 * 10 * 2 * 4 and sorted(set(rows.pose)) == list(range(20))
     cfg = dict(TC, condition_bins=2, bootstrap={"resamples": 10, "seed": 0, "level": 0.9}, paper_case_repeats=3)
     registry = load_registry(ROOT_REGISTRY)

@@ -184,7 +184,7 @@ use rule fk_timing_chunk as design_timing_chunk with:
         geometry=REC_GEOMETRY,
         registry=config["claims"]["registry"],
     output:
-        rows=f"{REC}/timing/chunk_{{i}}.csv",
+        rows=f"{REC}/timing/chunk_{{i}}.npz",
         info=f"{REC}/timing/chunk_{{i}}.json",
     log:
         "logs/design/recommended/timing_chunk_{i}.log",
@@ -198,11 +198,11 @@ use rule fk_timing_chunk as design_timing_chunk with:
 use rule fk_timing_merge as design_timing_merge with:
     input:
         geometry=REC_GEOMETRY,
-        rows=expand(f"{REC}/timing/chunk_{{i}}.csv", i=REC_CHUNKS),
+        rows=expand(f"{REC}/timing/chunk_{{i}}.npz", i=REC_CHUNKS),
         info=expand(f"{REC}/timing/chunk_{{i}}.json", i=REC_CHUNKS),
         registry=config["claims"]["registry"],
     output:
-        study=f"{REC}/timing/fk_study.csv",
+        study=f"{REC}/timing/fk_study.npz",
         summary=f"{REC}/timing/summary.csv",
         ratios=f"{REC}/timing/ratios.csv",
         paper_case=f"{REC}/timing/paper_case.csv",

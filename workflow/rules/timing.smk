@@ -1,7 +1,9 @@
 # Stage: timing and robustness of the FK solvers over random poses (Sec. 4.4, claim F4), sharded by chunk.
 # Chunk i samples its own poses with SeedSequence(workspace.seed).spawn(n_chunks)[i]; the merge writes the
 # study table, the summary, the pairwise speed ratios, the paper's test case timed with the same harness,
-# and the F4 verdict. Timing columns (time_*) are volatile (isolator.compare.VOLATILE).
+# and the F4 verdict; the tracking job, FK along a smooth 1 kHz path warm-started from the previous answer.
+# Per-row tables (chunks, the study) are binary (.npz, isolator.io.write_table); the summaries are CSV.
+# Timing columns (time_*) are volatile (isolator.compare.VOLATILE).
 
 TIMING_CHUNKS = list(range(config["timing"]["n_chunks"]))
 
@@ -10,7 +12,7 @@ rule fk_timing_chunk:
     input:
         registry=config["claims"]["registry"],
     output:
-        rows="results/timing/chunk_{i}.csv",
+        rows="results/timing/chunk_{i}.npz",
         info="results/timing/chunk_{i}.json",
     log:
         "logs/timing/fk_timing_chunk_{i}.log",
@@ -37,11 +39,11 @@ rule fk_timing_chunk:
 
 rule fk_timing_merge:
     input:
-        rows=expand("results/timing/chunk_{i}.csv", i=TIMING_CHUNKS),
+        rows=expand("results/timing/chunk_{i}.npz", i=TIMING_CHUNKS),
         info=expand("results/timing/chunk_{i}.json", i=TIMING_CHUNKS),
         registry=config["claims"]["registry"],
     output:
-        study="results/timing/fk_study.csv",
+        study="results/timing/fk_study.npz",
         summary="results/timing/summary.csv",
         ratios="results/timing/ratios.csv",
         paper_case="results/timing/paper_case.csv",
@@ -67,12 +69,36 @@ rule fk_timing_merge:
         "../scripts/fk_timing_merge.py"
 
 
+rule fk_timing_tracking:
+    output:
+        tracking="results/timing/tracking.csv",
+    log:
+        "logs/timing/fk_timing_tracking.log",
+    benchmark:
+        "logs/benchmarks/timing/fk_timing_tracking.tsv"
+    params:
+        geometry=config["geometry"],
+        workspace=config["workspace"],
+        timing=config["timing"],
+        tolerance=config["fk"]["tolerance"],
+        max_iter=config["fk"]["max_iter"],
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    conda:
+        CONDA_ENV
+    script:
+        "../scripts/fk_timing_tracking.py"
+
+
 rule fig_timing:
     input:
         notebook="notebooks/timing_study.ipynb",
-        study="results/timing/fk_study.csv",
+        study="results/timing/fk_study.npz",
         summary="results/timing/summary.csv",
         paper_case="results/timing/paper_case.csv",
+        tracking="results/timing/tracking.csv",
     output:
         notebook="results/notebooks/timing_study.ipynb",
         timing_png=report(
@@ -93,10 +119,11 @@ rule fig_timing:
 
 FINAL_TARGETS.extend(
     [
-        "results/timing/fk_study.csv",
+        "results/timing/fk_study.npz",
         "results/timing/summary.csv",
         "results/timing/ratios.csv",
         "results/timing/paper_case.csv",
+        "results/timing/tracking.csv",
         "results/figures/timing.png",
         "results/figures/timing.svg",
     ]
@@ -112,5 +139,6 @@ NOTEBOOKS.insert(
 )
 BENCHMARKS.extend(
     expand("logs/benchmarks/timing/fk_timing_chunk_{i}.tsv", i=TIMING_CHUNKS)
-    + ["logs/benchmarks/timing/fk_timing_merge.tsv", "logs/benchmarks/figures/timing.tsv"]
+    + ["logs/benchmarks/timing/fk_timing_merge.tsv", "logs/benchmarks/timing/fk_timing_tracking.tsv"]
+    + ["logs/benchmarks/figures/timing.tsv"]
 )

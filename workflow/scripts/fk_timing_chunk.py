@@ -1,6 +1,6 @@
 """Snakemake entry point of one fk_timing shard: sample poses, solve and time every method (claim F4)."""
 
-from isolator.io import job_logger, write_csv, write_json
+from isolator.io import job_logger, write_json
 from isolator.stages import fk_timing
 from isolator.stages.common import job_section
 
@@ -12,7 +12,7 @@ rows, info = fk_timing.run(
     p.chunk, p.n_chunks, job_section(sm, "geometry"), job_section(sm, "workspace"), p.timing, p.initial_guess,
     p.tolerance, p.max_iter,
 )  # fmt: skip
-write_csv(sm.output.rows, rows)
+fk_timing.write_rows(sm.output.rows, rows)
 write_json(sm.output.info, info)
 log.info(
     "chunk %s: %d rows, acceptance %.3f, tick %.4g GHz, timer overhead %.3g ns",

@@ -1,10 +1,6 @@
 """Snakemake entry point of the fk_timing merge: study table, summary, ratios, paper case, F4 verdict."""
 
-from pathlib import Path
-
-import pandas as pd
-
-from isolator.io import atomic_write_text, job_logger, write_csv
+from isolator.io import job_logger, write_csv
 from isolator.ledger import load_registry, write_verdicts
 from isolator.stages import fk_timing
 from isolator.stages.common import job_section
@@ -12,10 +8,8 @@ from isolator.stages.common import job_section
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 log = job_logger(sm.log[0], "fk_timing_merge")
 p = sm.params
-atomic_write_text(
-    sm.output.study, fk_timing.concat_chunk_tables([Path(f).read_text(encoding="utf-8") for f in sm.input.rows])
-)
-rows = pd.read_csv(sm.output.study)
+rows = fk_timing.read_rows(sm.input.rows)
+fk_timing.write_rows(sm.output.study, rows)
 log.info("%d rows from %d chunks", len(rows), len(sm.input.rows))
 summary, ratios, paper_case, verdict = fk_timing.run_merge(
     rows, job_section(sm, "geometry"), p.timing, p.tolerance, p.max_iter, p.test_pose, p.initial_guess,

@@ -224,6 +224,15 @@ properties:
           level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95}
           seed: {type: integer, minimum: 0, default: 1}
       paper_case_repeats: {type: integer, minimum: 1, maximum: 10000000, default: 10000, description: timed single solves of the paper's test case}
+      tracking:
+        type: object
+        additionalProperties: false
+        default: {duration_s: 1.0, rate_hz: 1000, fill: 0.4}
+        description: the tracking case, FK along a Lissajous path through the workspace (isolator.workspace.lissajous_path), each solve from the previous answer
+        properties:
+          duration_s: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 1.0, description: length of the path, s (one period of its 1 Hz component)}
+          rate_hz: {type: number, exclusiveMinimum: 0, maximum: 1000000, default: 1000, description: sampling rate, Hz (duration_s * rate_hz >= 2 poses)}
+          fill: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.4, description: share of the position box half-widths and of the Euler bound the path spans}
   singularity:
     type: object
     additionalProperties: false

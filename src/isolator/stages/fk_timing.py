@@ -5,7 +5,13 @@ guesses (the paper's fixed guess of Sec. 4.3 and the true pose perturbed by conf
 solves each pose with each method through :func:`isolator.fk.timer.time_solves` (the untraced
 compiled driver of :mod:`isolator.fk.compiled`) and records one row
 per (pose, method, guess kind) with :data:`ROW_COLUMNS`; :func:`run_merge` summarises the merged
-rows and decides claim F4 (:mod:`isolator.stages.fk_timing_summary`).
+rows and decides claim F4 (:mod:`isolator.stages.fk_timing_summary`). :func:`run_tracking` is the
+trajectory case: FK along a smooth path at 1 kHz (:func:`isolator.workspace.lissajous_path`), each
+solve warm-started from the previous answer (:func:`isolator.fk.batch.forward_kinematics_batch` with
+``warm_start="previous"``), one row per method with :data:`TRACKING_COLUMNS`.
+
+The per-row tables (chunks and the merged study) are binary column tables (:func:`write_rows`,
+:func:`read_rows`: ``.npz`` through :func:`isolator.io.write_table`, exact); the summaries are CSV.
 
 Table columns
 -------------
@@ -23,6 +29,8 @@ Zheng et al. (2023), Sec. 4.3-4.5, claims F1-F4.
 from __future__ import annotations
 
 import math
+import os
+import time as _time
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -30,17 +38,20 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from ..checks import check_keys
 from ..fk import timer as _t
 from ..fk.compiled import batch_inputs
 from ..fk.methods import REGISTRY, STATUS_CONVERGED, STATUS_NAMES
 from ..fk.reference import TerminationCondition, pose_errors
 from ..geometry import Geometry, load_geometry
+from ..io import read_table, write_table
 from ..kinematics import leg_lengths
 from ..model.quadratic import quadratic_system
-from ..quaternion import pose_from_dual_quaternion, rotation_from_euler
+from ..quaternion import dual_quaternion_from_pose, pose_from_dual_quaternion, rotation_from_euler
 from ..workspace import (
     chunk_rng,
     euler_guess_from_dual_quaternion,
+    lissajous_path,
     paper_guesses,
     perturbed_guesses,
     sample_poses,
@@ -51,9 +62,12 @@ FloatArray = NDArray[np.float64]
 
 __all__ = [
     "ROW_COLUMNS",
+    "TRACKING_COLUMNS",
     "run",
     "run_merge",
-    "concat_chunk_tables",
+    "run_tracking",
+    "read_rows",
+    "write_rows",
     "solve_and_time",
     "paper_case_timing",
 ]
@@ -63,6 +77,44 @@ ROW_COLUMNS = (
     "final_residual", "position_error_mm", "orientation_error_deg", "leg_error_mm", "cond_dq",
     "cond_line", "time_ns",
 )  # fmt: skip
+#: Columns of the tracking table (:func:`run_tracking`): updates are those of the warm-started solves
+#: (poses 1..), the first pose's separately; times per solve in ns (median/p90 over the path) and of one
+#: ``forward_kinematics_batch`` call per solve in us.
+TRACKING_COLUMNS = (
+    "method", "poses", "rate_hz", "in_leg_range_share", "converged_share", "certified_share", "on_path_share",
+    "first_off_path_pose", "updates_first_pose", "updates_mean", "updates_median", "updates_p90", "updates_max",
+    "max_position_error_mm", "max_orientation_error_deg", "time_median_ns", "time_p90_ns", "time_api_us",
+)  # fmt: skip
+#: Keys of ``timing.tracking``.
+TRACKING_KEYS = ("duration_s", "rate_hz", "fill")
+
+
+def write_rows(path: str | os.PathLike[str], rows: pd.DataFrame) -> None:
+    """Write per-row timing results (:data:`ROW_COLUMNS`, a chunk or the merged study) as a binary table.
+
+    Raises
+    ------
+    ValueError
+        Other columns than :data:`ROW_COLUMNS` (one line), before writing.
+    """
+    if list(rows.columns) != list(ROW_COLUMNS):
+        raise ValueError(f"fk_timing rows {path}: columns {list(rows.columns)}; expected {list(ROW_COLUMNS)}")
+    write_table(path, rows)
+
+
+def read_rows(paths: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) -> pd.DataFrame:
+    """The per-row timing results of one or more files of :func:`write_rows`, concatenated in order.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        A missing file, or one that is not a table with exactly :data:`ROW_COLUMNS` (one line naming it).
+    """
+    files = [paths] if isinstance(paths, (str, os.PathLike)) else list(paths)
+    if not files:
+        raise ValueError("fk_timing read_rows: no files given")
+    tables = [read_table(f, columns=ROW_COLUMNS) for f in files]
+    return tables[0] if len(tables) == 1 else pd.concat(tables, ignore_index=True)
 
 
 def _decode(method: str, out: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -285,15 +337,6 @@ def paper_case_timing(
     return pd.DataFrame(rows)
 
 
-def concat_chunk_tables(texts: Sequence[str]) -> str:
-    """The study table: the chunks' CSV texts concatenated as written (one header; no re-formatting of the floats)."""
-    out = []
-    for n, text in enumerate(texts):
-        lines = text.splitlines(keepends=True)
-        out.append("".join(lines if n == 0 else lines[1:]))
-    return "".join(out)
-
-
 def run_merge(
     rows: pd.DataFrame,
     geometry: Geometry | str | Mapping[str, Any],
@@ -337,3 +380,118 @@ def run_merge(
         int(timing_cfg["paper_case_repeats"]),
     )  # fmt: skip
     return summary, ratios, paper_case, f4_verdict(summary, ratios, paper_case, registry)
+
+
+def run_tracking(
+    geometry: Geometry | str | Mapping[str, Any],
+    workspace_cfg: Mapping[str, Any],
+    timing_cfg: Mapping[str, Any],
+    tolerance: float,
+    max_iter: int,
+) -> pd.DataFrame:
+    """The trajectory case: FK along a smooth path at ``rate_hz``, each solve from the previous answer.
+
+    The path is :func:`isolator.workspace.lissajous_path` in the workspace's position box and Euler
+    bound (``timing.tracking``: ``duration_s``, ``rate_hz``, ``fill``). Each method solves it with
+    :func:`isolator.fk.batch.forward_kinematics_batch` (``warm_start="previous"``: pose ``p`` starts from
+    the answer of pose ``p - 1`` when that passed the residual test; pose 0 from the true pose, which a
+    controller knows at start-up), which also verifies and certifies every answer. The same solves, from
+    the same starts, are then timed one by one with the study's harness (:func:`isolator.fk.timer.run_method`,
+    ``warmup`` and ``repeats`` of ``timing``); they must reproduce the tracked iterations exactly.
+
+    Parameters
+    ----------
+    geometry : Geometry, str or mapping
+        The ``geometry:`` config section (or a variant name).
+    workspace_cfg : mapping
+        ``position_box``, ``orientation_bound_deg``, ``leg_range_mm``.
+    timing_cfg : mapping
+        ``methods``, ``tracking``, ``warmup``, ``repeats``, ``same_pose``.
+    tolerance, max_iter : float, int
+        ``fk.tolerance`` and ``fk.max_iter``.
+
+    Returns
+    -------
+    DataFrame
+        :data:`TRACKING_COLUMNS`, one row per method. ``on_path_share``: converged within ``same_pose``
+        of the path's pose (else the solver left the path, e.g. for another assembly mode);
+        ``first_off_path_pose`` is -1 if it never did.
+
+    Raises
+    ------
+    ValueError
+        Unknown or missing ``timing.tracking`` keys, or a bad path (one line).
+    RuntimeError
+        The timed solves did not reproduce the tracked ones (they time something else).
+    """
+    from ..fk.batch import forward_kinematics_batch
+    from ..fk.lean import euler_starts
+
+    trk = timing_cfg.get("tracking")
+    if not isinstance(trk, Mapping):
+        raise ValueError(f"timing.tracking must map {', '.join(TRACKING_KEYS)} to numbers; got {trk!r}")
+    missing = [k for k in TRACKING_KEYS if k not in check_keys(trk, TRACKING_KEYS, "timing.tracking")]
+    if missing:
+        raise ValueError(f"timing.tracking: missing key {missing[0]!r}")
+    g = load_geometry(geometry)
+    rate = float(trk["rate_hz"])
+    n = int(round(float(trk["duration_s"]) * rate))
+    if n < 2:
+        raise ValueError(f"timing.tracking: duration_s * rate_hz must give >= 2 poses; got {n}")
+    P, R = lissajous_path(
+        workspace_cfg["position_box"], float(workspace_cfg["orientation_bound_deg"]), n, rate, float(trk["fill"])
+    )
+    L = leg_lengths(g, P, R)
+    lo, hi = (float(v) for v in workspace_cfg["leg_range_mm"])
+    in_range = float(np.mean(np.all((L >= lo) & (L <= hi), axis=1)))
+    x_start = dual_quaternion_from_pose(P[0], R[0])
+    cond = TerminationCondition(f_tol=float(tolerance), max_iter=int(max_iter))
+    same = timing_cfg["same_pose"]
+    Q, _ = quadratic_system(g, L[0])
+    Qc, Cs, a, b, Lc = batch_inputs(Q, g.a, g.b, L)
+    methods = list(timing_cfg["methods"])
+    _t.warm_up(methods)
+    hz = _t.tick_frequency_hz()
+    passed_names = [STATUS_NAMES[STATUS_CONVERGED], "leg_check_failed"]
+    rows = []
+    for m in methods:
+        kw = {"tol": cond.f_tol, "max_iter": cond.max_iter, "leg_tol": cond.leg_tol, "warm_start": "previous"}
+        res = forward_kinematics_batch(g, L, x_start, method=m, **kw)
+        api = math.inf
+        for _ in range(max(1, int(timing_cfg["repeats"]))):
+            t0 = _time.perf_counter()
+            forward_kinematics_batch(g, L, x_start, method=m, **kw)
+            api = min(api, _time.perf_counter() - t0)
+        euler = REGISTRY[m].unknowns == "euler"
+        answers = np.concatenate([res.P, res.euler], axis=1) if euler else res.x
+        starts = np.empty_like(answers)
+        if euler:
+            euler_starts(x_start[None, :], starts[:1])
+        else:
+            starts[0] = x_start
+        passed = np.isin(res.status, passed_names)
+        starts[1:] = np.where(passed[:-1, None], answers[:-1], starts[0])
+        r = _t.run_method(
+            m, Qc, Cs, a, b, Lc, starts, cond.f_tol, cond.max_iter, cond.x_max,
+            warmup=int(timing_cfg["warmup"]), repeats=int(timing_cfg["repeats"]),
+        )  # fmt: skip
+        if not (np.array_equal(r["iterations"], res.iterations) and np.array_equal(r["x"], answers, equal_nan=True)):
+            raise RuntimeError(f"fk_timing tracking {m}: the timed solves do not reproduce the tracked ones")
+        t_ns = r["ticks"] / hz * 1e9
+        with np.errstate(all="ignore"):
+            dp, dr = pose_errors(res.P, res.R, P, R)
+        on = res.converged & (dp <= float(same["position_mm"])) & (dr <= float(same["orientation_deg"]))
+        its = res.iterations[1:].astype(float)
+        rows.append(
+            {
+                "method": m, "poses": n, "rate_hz": rate, "in_leg_range_share": in_range,
+                "converged_share": float(res.converged.mean()), "certified_share": float(res.certified.mean()),
+                "on_path_share": float(on.mean()), "first_off_path_pose": int(np.argmin(on)) if not on.all() else -1,
+                "updates_first_pose": int(res.iterations[0]), "updates_mean": float(its.mean()),
+                "updates_median": float(np.median(its)), "updates_p90": float(np.percentile(its, 90)),
+                "updates_max": int(its.max()), "max_position_error_mm": float(np.nanmax(dp)),
+                "max_orientation_error_deg": float(np.nanmax(dr)), "time_median_ns": float(np.median(t_ns)),
+                "time_p90_ns": float(np.percentile(t_ns, 90)), "time_api_us": api / n * 1e6,
+            }
+        )  # fmt: skip
+    return pd.DataFrame(rows, columns=list(TRACKING_COLUMNS))

@@ -15,6 +15,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+import numba
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
@@ -119,20 +120,75 @@ def summarize(rows: pd.DataFrame, n_bins: int = 4) -> pd.DataFrame:
     return pd.DataFrame(out, columns=list(SUMMARY_COLUMNS))
 
 
+@numba.njit(cache=True, parallel=True)
+def _resample_medians(values_a, code_a, values_b, code_b, idx, out_a, out_b):  # type: ignore[no-untyped-def]
+    """``out_a[r] = median(a[idx[r]])`` (and for ``b``) of every resample row ``r``, by counting.
+
+    ``values_x`` are the distinct values of ``x`` in increasing order and ``code_x[i]`` the position of
+    ``x[i]`` among them (:func:`numpy.unique` with ``return_inverse``). The median of a resample is an
+    order statistic of it (the mean of the two central ones for an even size, as :func:`numpy.median`),
+    found from the counts of the codes: the same value as ``np.median(x[idx[r]])``, bit for bit, in
+    O(n + distinct values) per row without sorting. ``x`` must have no NaN.
+    """
+    k, n = idx.shape
+    lo_k, hi_k = (n - 1) // 2, n // 2  # 0-based positions of the central order statistics
+    for r in numba.prange(k):
+        counts_a = np.zeros(values_a.size, np.int64)
+        counts_b = np.zeros(values_b.size, np.int64)
+        for j in range(n):
+            i = idx[r, j]
+            counts_a[code_a[i]] += 1
+            counts_b[code_b[i]] += 1
+        out_a[r] = _median_of_counts(values_a, counts_a, lo_k, hi_k)
+        out_b[r] = _median_of_counts(values_b, counts_b, lo_k, hi_k)
+
+
+@numba.njit(cache=True, inline="always")
+def _median_of_counts(values, counts, lo_k, hi_k):  # type: ignore[no-untyped-def]
+    """The mean of the order statistics ``lo_k`` and ``hi_k`` (0-based) of ``values`` repeated ``counts`` times."""
+    lo = hi = values[0]
+    seen = 0
+    found_lo = False
+    for q in range(values.size):
+        seen += counts[q]
+        if not found_lo and seen > lo_k:
+            lo = values[q]
+            found_lo = True
+        if seen > hi_k:
+            hi = values[q]
+            break
+    return lo if lo_k == hi_k else (lo + hi) / 2.0
+
+
 def _boot_ratio(
     a: FloatArray, b: FloatArray, n_boot: int, rng: np.random.Generator, level: float
 ) -> tuple[float, float, float]:
-    """Ratio of medians ``median(a) / median(b)`` of paired samples and its percentile bootstrap interval."""
+    """Ratio of medians ``median(a) / median(b)`` of paired samples and its percentile bootstrap interval.
+
+    The resamples are ``rng.integers(0, n, size=(k, n))`` in blocks of ``k`` (bounded memory); their
+    medians come from :func:`_resample_medians` (equal to :func:`numpy.median` of ``a[idx]``, ``b[idx]``).
+    """
     est = float(np.median(a) / np.median(b))
     n = a.size
     if n < 2 or n_boot < 1:
         return est, math.nan, math.nan
+    a = np.ascontiguousarray(a, dtype=float)
+    b = np.ascontiguousarray(b, dtype=float)
+    exact = not (np.isnan(a).any() or np.isnan(b).any())  # NaN: numpy's median (NaN) instead
+    if exact:
+        (va, ca), (vb, cb) = (np.unique(x, return_inverse=True) for x in (a, b))
+        ca, cb = ca.astype(np.int32), cb.astype(np.int32)
     reps = np.empty(n_boot)
     step = max(1, int(2e7 // max(n, 1)))  # resamples per block, bounded memory
     for s in range(0, n_boot, step):
         k = min(step, n_boot - s)
         idx = rng.integers(0, n, size=(k, n))
-        reps[s : s + k] = np.median(a[idx], axis=1) / np.median(b[idx], axis=1)
+        if exact:
+            ma, mb = np.empty(k), np.empty(k)
+            _resample_medians(va, ca, vb, cb, idx, ma, mb)
+            reps[s : s + k] = ma / mb
+        else:
+            reps[s : s + k] = np.median(a[idx], axis=1) / np.median(b[idx], axis=1)
     alpha = (1.0 - level) / 2.0
     lo, hi = np.quantile(reps, [alpha, 1.0 - alpha])
     return est, float(lo), float(hi)
