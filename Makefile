@@ -9,7 +9,7 @@ SNAKEMAKE := $(PY) -m snakemake --workflow-profile workflow/profiles/default --c
 # hard limit of `make test-cluster`, seconds (bring-up, two workflow runs, checks, teardown)
 CLUSTER_TIMEOUT ?= 1200
 
-.PHONY: reproduce test test-cluster cluster lint fuzz lock clean env fig06 fig09 fig10 fig11 fig12 fig13 timing design bench help chromium report report-pdf snakemake-report
+.PHONY: reproduce test test-cluster cluster lint fuzz lock clean clean-numba env fig06 fig09 fig10 fig11 fig12 fig13 timing design bench help chromium report report-pdf snakemake-report
 
 help:
 	@echo "make reproduce   build .venv from environment.lock and run the whole pipeline -> results/report/index.html"
@@ -102,3 +102,8 @@ bench: $(STAMP)
 clean:
 	find results -mindepth 1 ! -name README.md -exec rm -rf {} +
 	rm -rf logs .snakemake
+
+# numba's on-disk cache is keyed by the source file of each compiled function only: after editing a module
+# whose kernels others call (e.g. src/isolator/fk/kernels.py), callers in other files keep the old code.
+clean-numba:
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -19,6 +19,7 @@ from pathlib import Path
 import numba
 import numpy as np
 import scipy
+import yaml
 from scipy.optimize import root
 
 from isolator.fk import timer as T
@@ -32,6 +33,7 @@ from isolator.report.provenance import cpu_info
 from isolator.workspace import (
     chunk_rng,
     euler_guess_from_dual_quaternion,
+    lissajous_path,
     paper_guesses,
     perturbed_guesses,
     sample_poses,
@@ -44,17 +46,24 @@ TARGET_SCIPY_FACTOR = 100.0
 TARGET_THROUGHPUT = 3_000_000.0
 TARGET_API_US = 20.0
 TARGET_TRACKING_UPDATES = 3.0
-BOX = {"x": [-20, 20], "y": [-20, 20], "z": [90, 110]}
-ORIENTATION_DEG = 12.0
+_WS = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+#: The timing study's workspace and tracking path (config/config.yaml), so bench and stage time the same poses.
+BOX = _WS["workspace"]["position_box"]
+ORIENTATION_DEG = float(_WS["workspace"]["orientation_bound_deg"])
+TRACKING_FILL = float(_WS["timing"]["tracking"]["fill"])
 #: Why a target is missed (printed and written beside it).
 MISS_REASONS = {
-    "latency": "the kernels are those of issue 13 (dense 8x8x8 contraction, 8x8 Gauss); the rewrite of issue 15 "
-    "(leg vectors, rotated unknowns + 3x3 Schur, padded legs) is not done yet",
-    "speedup": "follows from the kernel latency (same kernels as issue 13)",
-    "throughput": "follows from the kernel latency; the parallel loop is the one of issue 13",
+    "latency_paper_case_newton_euler": "each update is one dependent chain (rotation, leg rows, 3x3 Schur solve, "
+    "T^-1) with six libm sin/cos calls on it; an inline polynomial sincos (fdlibm kernels, tried) is no faster, "
+    "a vectorised one (SVML) is not in the lock; fewer updates would close it",
+    "latency": "each update is one dependent chain (leg vectors, rotated rows, 3x3 Schur solve, back-rotation): "
+    "a single solve is latency-bound, so fewer updates (tracking) rather than fewer flops is the lever",
+    "speedup": "follows from the kernel latency and scipy's own per-call cost on this machine",
+    "throughput": "two cores at the single-solve latency; vectorising across poses (8 poses per AVX-512 "
+    "lane set) is the remaining lever",
     # the reasons state causes only; every number printed beside them is measured in this run
-    "api": "the call is one compiled solve plus one compiled Kantorovich certificate (the W = A Q tensor and an "
-    "8x8 eigenvalue bound) plus Python work (argument checks, FKResult/Certificate objects, messages)",
+    "api": "the call is one compiled solve plus one compiled Kantorovich certificate plus Python work (argument "
+    "checks, FKResult/Certificate objects)",
     "tracking": "the path passes near a singular pose of the paper's layout, where newton_euler's step can jump to "
     "another assembly mode and stay on that branch (see off_path_share)",
 }
@@ -110,26 +119,13 @@ def api_call_us(g, lengths, method, n=2000):
     return float(np.median(reps))
 
 
-def lissajous(n=1000, rate_hz=1000.0):
-    """A smooth 1 s path inside the timing box: Lissajous in position and in the three Euler angles (Eq. 17)."""
-    t = np.arange(n) / rate_hz
-    cx, hx = np.mean(BOX["x"]), 0.8 * np.ptp(BOX["x"]) / 2
-    cy, hy = np.mean(BOX["y"]), 0.8 * np.ptp(BOX["y"]) / 2
-    cz, hz = np.mean(BOX["z"]), 0.8 * np.ptp(BOX["z"]) / 2
-    w = 2 * np.pi
-    P = np.stack([cx + hx * np.sin(w * 1 * t), cy + hy * np.sin(w * 2 * t + 0.5), cz + hz * np.sin(w * 3 * t + 1.0)], 1)
-    amp = 0.8 * ORIENTATION_DEG
-    eul = np.stack([amp * np.sin(w * 2 * t), amp * np.sin(w * 3 * t + 0.3), amp * np.sin(w * 1 * t + 0.7)], 1)
-    return P, rotation_from_euler(eul, degrees=True)
-
-
 def tracking(g, method):
     """Warm-started FK along :func:`lissajous`: updates per solve, time per solve (API and compiled loop only)."""
     from isolator import forward_kinematics_batch
     from isolator.fk.compiled import solve_sequence
     from isolator.quaternion import dual_quaternion_from_pose
 
-    P, R = lissajous()
+    P, R = lissajous_path(BOX, ORIENTATION_DEG, n=1000, rate_hz=1000.0, fill=TRACKING_FILL)
     L = leg_lengths(g, P, R)
     x_start = dual_quaternion_from_pose(P[0], R[0])  # a controller knows where it starts
     res = forward_kinematics_batch(g, L, x_start, method=method, warm_start="previous")
@@ -191,6 +187,20 @@ def latency(method, prob, hz, n_rep=1):
     t = r["ticks"] / hz * 1e9
     conv = float(np.mean(r["status"] == 0))
     return float(np.median(t)), float(np.median(r["iterations"])), conv, t.size
+
+
+def fallback_share(method, prob):
+    """Share of Newton steps whose 6 x 6 solve took the pivoted Gauss fallback (:data:`isolator.fk.kernels.SCHUR_MIN_RATIO`)."""
+    from isolator.fk.compiled import WORK_SIZE, solve_one
+
+    Q, Cs, a, b, L, x0 = prob
+    X0 = euler_guess_from_dual_quaternion(x0) if REGISTRY[method].unknowns == "euler" else x0
+    X0 = np.ascontiguousarray(X0)
+    out, work, fb, steps = np.empty(X0.shape[1]), np.empty(WORK_SIZE), 0.0, 0
+    for p in range(X0.shape[0]):
+        it, _, _ = solve_one(T.METHOD_CODES[method], Q, Cs[p], a, b, L[p], X0[p], 1e-4, 100, 1e6, out, work)
+        fb, steps = fb + work[-1], steps + it
+    return fb / max(steps, 1)
 
 
 def throughput(method, prob, reps=3):
@@ -257,7 +267,7 @@ def main() -> int:
                     "latency_median_ns": lc, "solves": nc, "iterations": itc, "converged_share": cc,
                     "flops_per_iteration": fl["total"], "flops_per_solve": fl["total"] * itc,
                     "gflops_achieved": fl["total"] * itc / lc, "speedup_vs_scipy_hybr": sc_case / lc,
-                    "share_of_scalar_fma_peak": fl["total"] * itc / lc / peak["gflops"],
+                    "share_of_scalar_fma_peak": fl["total"] * itc / lc / peak["gflops"],  # > 1: SIMD leg loops
                 },
                 "api_single_call_us": api,
                 "api_batch_per_second": api_thr,
@@ -266,6 +276,7 @@ def main() -> int:
                     "latency_median_ns": ls, "solves": ns, "iterations_median": its, "converged_share": cs,
                     "throughput_per_second": thr, "batch_poses": int(sample[5].shape[0]),
                     "speedup_vs_scipy_hybr": sc_samp / ls,
+                    "gauss_fallback_share_of_steps": fallback_share(m, sub) if m.startswith("newton") else None,
                 },
                 "flops_per_iteration_breakdown": fl,
             }
@@ -295,7 +306,7 @@ def main() -> int:
            "solves/s", method=fastest["method"])  # fmt: skip
     for name, v in targets.items():
         if not v["met"]:
-            v["note"] = next(text for key, text in MISS_REASONS.items() if name.startswith(key))
+            v["note"] = next(text for key, text in MISS_REASONS.items() if name.startswith(key))  # most specific first
     out = {
         "machine": {
             "cpu_model": cpu_info()["model"], "cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
@@ -317,7 +328,7 @@ def main() -> int:
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=2, sort_keys=True, default=float) + "\n")
     print(f"machine: {out['machine']['cpu_model']}, {out['machine']['cores']} cores, load {os.getloadavg()[0]:.2f}")
-    print(f"scalar FMA peak (measured, one core): {peak['gflops']:.2f} GFLOP/s")
+    print(f"scalar FMA peak (measured, one core): {peak['gflops']:.2f} GFLOP/s (a %peak above 100: SIMD leg loops)")
     hdr = (f"{'method':14s} {'case ns':>9s} {'its':>4s} {'flop/it':>7s} {'GF/s':>5s} {'%peak':>5s} {'sample ns':>9s} "
            f"{'conv':>5s} {'solves/s':>10s} {'x scipy':>8s} {'API us':>7s} {'API/s':>9s} {'trk upd':>7s} {'trk ns':>7s}")  # fmt: skip
     print(hdr)

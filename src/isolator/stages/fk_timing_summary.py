@@ -21,6 +21,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from ..fk.methods import REGISTRY
+from ..fk.timer import FLOPS_PER_ITERATION
 
 FloatArray = NDArray[np.float64]
 
@@ -338,20 +339,34 @@ def f4_verdict(
         f"{'converged' if pc.loc[m, 'converged'] else 'not converged'})"
         for m in pc.index
     )
+
+    def per_update(m: str) -> str:
+        its = max(int(pc.loc[m, "iterations"]), 1)
+        return (
+            f"{int(pc.loc[m, 'iterations'])} updates of {FLOPS_PER_ITERATION[m]['total']} flops, "
+            f"{pc.loc[m, 'time_median_ns'] / its:.0f} ns per update"
+        )
+
+    slower = case.get("time_ratio_newton_dq_over_broyden", math.nan) < 1.0
+    broyden_note = (
+        f"{'Broyden is slower' if slower else 'Broyden is faster'}: broyden {per_update('broyden')}, newton_dq "
+        f"{per_update('newton_dq')}"
+        if {"broyden", "newton_dq"} <= set(pc.index)
+        else "broyden or newton_dq not timed"
+    )
     f13 = (
         f"Whole-sample revisit from the paper's guess: Eq. 40 converges on {rate('paper', 'broyden_paper'):.1%} of "
         f"{n_poses} poses (F1), newton_euler on {rate('paper', 'newton_euler'):.1%} and newton_dq on "
         f"{rate('paper', 'newton_dq'):.1%} (F2, F3; iteration shares in summary.csv)"
     )
     evidence = (
-        f"Lean compiled solvers on one footing (same f_tol, same Gaussian elimination, time-stamp-counter "
+        f"Lean compiled solvers on one footing (one compiled driver, same f_tol and guards, time-stamp-counter "
         f"timing in the compiled loop, median of repeats): at the paper's test case {times}; the paper's "
         f"ratios 7.8 and 3.9 need Eq. 40 to converge, which it does not (time to its stop gives "
         f"newton_euler/broyden_paper = {case['time_ratio_newton_euler_over_broyden_paper']:.2f}, "
         f"newton_dq/broyden_paper = {case['time_ratio_newton_dq_over_broyden_paper']:.2f}); with our converging "
         f"Broyden the ratios are {case['time_ratio_newton_euler_over_broyden']:.2f} and "
-        f"{case['time_ratio_newton_dq_over_broyden']:.2f} (< 1: Broyden is slower, because f(x) = J(x)x/2 + C "
-        f"costs as much as J for this quadratic system). Over {n_poses} random poses ({gp} guesses) "
+        f"{case['time_ratio_newton_dq_over_broyden']:.2f} ({broyden_note}). Over {n_poses} random poses ({gp} guesses) "
         f"newton_euler/broyden = {fmt_r(gp, 'newton_euler', 'broyden')}, newton_dq/broyden = "
         f"{fmt_r(gp, 'newton_dq', 'broyden')} (95 % bootstrap). {f13}. The paper's absolute times "
         f"(F1 0.004 ms, F2 0.0312 ms, F3 0.0156 ms, Mathematica) are machine-specific; ours are in "
