@@ -23,6 +23,7 @@ help:
 	@echo "make lock        regenerate environment.lock (hashes, Python 3.11.7) from pyproject.toml"
 	@echo "make bench       run every bench/*.py -> results/bench/*.json (timings of this machine)"
 	@echo "make clean       remove results/, logs/ and Snakemake's state (keeps .venv)"
+	@echo "make clean-numba remove numba's on-disk cache (after editing compiled code)"
 
 # The environment: created if missing, re-synced whenever the lock or pyproject.toml changes.
 $(STAMP): environment.lock pyproject.toml

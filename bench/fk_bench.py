@@ -54,8 +54,8 @@ TRACKING_FILL = float(_WS["timing"]["tracking"]["fill"])
 #: Why a target is missed (printed and written beside it).
 MISS_REASONS = {
     "latency_paper_case_newton_euler": "each update is one dependent chain (rotation, leg rows, 3x3 Schur solve, "
-    "T^-1) with six libm sin/cos calls on it; an inline polynomial sincos (fdlibm kernels, tried) is no faster, "
-    "a vectorised one (SVML) is not in the lock; fewer updates would close it",
+    "T^-1) with six libm sin/cos calls on it (an inline fdlibm-polynomial sincos, tried, gained only a few "
+    "per cent and was not kept); fewer updates would close it",
     "latency": "each update is one dependent chain (leg vectors, rotated rows, 3x3 Schur solve, back-rotation): "
     "a single solve is latency-bound, so fewer updates (tracking) rather than fewer flops is the lever",
     "speedup": "follows from the kernel latency and scipy's own per-call cost on this machine",
