@@ -28,19 +28,27 @@ The bounds, rigorously
 
 * ``eta = beta (||A f(x~)|| + margins)``;
 * ``omega = beta K`` with ``K >= sup ||A T(v)||``: row ``m`` of ``A T(v)`` is ``v^T W_m``,
-  ``W_m = sum_i A_mi Q_i`` (the tensor ``A Q``), so ``||A T(v)||_F^2 = v^T (sum_m W_m^2) v`` and
-  ``K = sqrt(lambda_max(sum_m W_m^2))`` bounds it.
+  ``W_m = sum_i A_mi Q_i`` (the tensor ``A Q``), so ``||A T(v)||_F^2 = v^T M v`` with
+  ``M = sum_m W_m W_m^T = sum_{i,k} (A^T A)_ik Q_i Q_k``, and ``K = sqrt(lambda_max(M))`` bounds it.
+  ``M`` is formed from ``A^T A`` and the cached products ``Q_i Q_k + Q_k Q_i`` (no tensor ``W``), and
+  ``lambda_max(M)`` is bounded from above without an eigensolver (:func:`lambda_max_bound`):
+  ``lambda_max(M) <= ||M^16||_F^(1/16) = tr(M^32)^(1/32)`` by four squarings of ``M``, at most
+  ``8^(1/32) = 1.067`` times ``lambda_max`` (1.0005 times in the median over the timing poses).
 
 Rounding margins (``u`` the unit roundoff, ``gamma_n = n u / (1 - n u)``, elementwise bounds as in
 Higham, *Accuracy and Stability of Numerical Algorithms*, 2002, Sec. 3.1): the float ``Q`` of
 :func:`isolator.model.quadratic.quadratic_system` differs from the exact ``Q`` of the geometry's joints
 by at most ``gamma_4 Qabs`` (``Qabs``: ``4 |a|_1 |b|_inf`` in the ``q_r q_r`` block, ``4 (|a|_inf +
 |b|_inf)`` in the mixed blocks, 0 elsewhere) and ``C`` by ``gamma_9 (|a|^2 + |b|^2 + l^2)``; every
-evaluation of ``f``, ``J``, ``A f``, ``A J`` and ``W`` is then bounded by ``gamma_80`` times the
-same sums of absolute values (at most 67 flops per entry); the symmetric eigensolver's error is
-taken as ``64 u trace(M)`` (LAPACK backward stability, ``trace(M) >= ||M||_2`` for ``M >= 0``).
-``rounding_margin`` is what these add to ``eta``. The tests check certificates against exact
-rational arithmetic (:mod:`fractions`).
+evaluation of ``f``, ``J``, ``A f`` and ``A J`` is then bounded by ``gamma_80`` times the same sums of
+absolute values (at most 67 flops per entry; ``|| |A| |J| ||_F <= ||A||_F ||J||_F``). ``M`` (``A^T A``: 8 products, ``Q_i Q_k``: 16 products
+and ``gamma_4`` of ``Q``, the sum over 36 pairs ``i <= k``) errs elementwise by at most ``gamma_80 sum_ik
+(|A|^T |A|)_ik Qmag_i Qmag_k`` (``Qmag = |Q| + Qabs``), whose 2-norm is at most ``gamma_80 ||(|A|
+q)||^2``, ``q_i = ||Qmag_i||_F``. The computed ``M`` is exactly symmetric (its upper triangle
+mirrored); each squaring ``X -> fl(X X)`` errs by at most ``gamma_8 ||X||_F^2`` in the 2-norm, so
+``rho(X)^2 <= rho(fl(X X)) + gamma_8 ||X||_F^2`` (Weyl) chains the squarings rigorously down to
+``rho(X_4) <= ||X_4||_F``. ``rounding_margin`` is what these add to ``eta``. The tests check
+certificates against exact rational arithmetic (:mod:`fractions`).
 
 Pose radii
 ----------
@@ -78,7 +86,7 @@ from ..model.quadratic import _cached_q
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Certificate", "certify", "certificate_message", "scale_length"]
+__all__ = ["Certificate", "certify", "certificate_message", "lambda_max_bound", "scale_length"]
 
 _U = np.finfo(float).eps / 2.0
 
@@ -87,8 +95,13 @@ def _gamma(n: int) -> float:
     return n * _U / (1.0 - n * _U)
 
 
-_G80, _G4, _G9 = _gamma(80), _gamma(4), _gamma(9)
+_G80, _G4, _G8, _G9 = _gamma(80), _gamma(4), _gamma(8), _gamma(9)
 _UP = 1.0 + _gamma(16)  # relative rounding of a computed norm / square root / division, upward
+_UPN = 1.0 + _gamma(80)  # relative rounding of a sum of <= 80 non-negative terms, upward
+#: Squarings of M in :func:`lambda_max_bound`: the bound is at most 8^(1 / 2^(p+1)) lambda_max (p = 4: 1.067)
+SQUARINGS = 4
+#: Absolute bound of the underflow of one 8 x 8 product (8 products per entry, 64 entries, 2^-1074 each)
+_TINY = 1e-300
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,9 +156,15 @@ def _fro(a: FloatArray, axes: tuple[int, ...]) -> FloatArray:
     return np.sqrt(np.sum(a * a, axis=axes))
 
 
+#: Index pairs (i, k), i <= k, of an 8 x 8 symmetric matrix's upper triangle, row by row (36)
+_IU, _KU = np.triu_indices(8)
+
+
 @lru_cache(maxsize=64)
-def _scaled_q(a_bytes: bytes, b_bytes: bytes, ell: float) -> tuple[FloatArray, FloatArray]:
-    """Scaled ``Q'`` (8, 8, 8) and ``|Q'| + Qabs'`` (the magnitudes every rounding bound is relative to), cached."""
+def _scaled_q(a_bytes: bytes, b_bytes: bytes, ell: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Scaled ``Q'`` (8, 8, 8), ``Qmag = |Q'| + Qabs'`` (the magnitudes every rounding bound is relative to),
+    ``||Qmag_i||_F`` (8,) and the products ``P[(i, k), (j, l)] = (Q'_i Q'_k + Q'_k Q'_i)_jl`` (``Q'_i^2`` for
+    ``i = k``) over the upper triangles (36, 36) of :func:`_gram`, cached."""
     a = np.frombuffer(a_bytes, dtype=np.float64).reshape(6, 3)
     b = np.frombuffer(b_bytes, dtype=np.float64).reshape(6, 3)
     Q = _cached_q(a_bytes, b_bytes)
@@ -159,9 +178,13 @@ def _scaled_q(a_bytes: bytes, b_bytes: bytes, ell: float) -> tuple[FloatArray, F
     s = _row_scale(ell)
     Qs = s[:, None, None] * Q * dinv[None, :, None] * dinv[None, None, :]
     Qmag = np.abs(Qs) + s[:, None, None] * Qabs * dinv[None, :, None] * dinv[None, None, :]
-    Qs.setflags(write=False)
-    Qmag.setflags(write=False)
-    return Qs, Qmag
+    qn = _fro(Qmag, (1, 2)) * _UPN
+    QQ = np.einsum("ijk,mkl->imjl", Qs, Qs)
+    P = (QQ + np.swapaxes(QQ, 0, 1))[_IU, _KU][:, _IU, _KU]
+    P[_IU == _KU] /= 2.0  # Q_i^2 once (exact: a power of two)
+    for v in (Qs, Qmag, qn, P):
+        v.setflags(write=False)
+    return Qs, Qmag, qn, P
 
 
 def _row_scale(ell: float) -> FloatArray:
@@ -173,11 +196,11 @@ def _row_scale(ell: float) -> FloatArray:
 
 def _scaled_system(
     geometry: Geometry, lengths: FloatArray, ell: float
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Scaled ``Q'``, ``|Q'| + Qabs'``, ``C'`` (B, 8) and ``|a|^2 + |b|^2 + l^2`` scaled (B, 8), for one ``ell``."""
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """:func:`_scaled_q`'s ``Q', Qmag, ||Qmag_i||_F, P``, ``C'`` (B, 8), ``|a|^2 + |b|^2 + l^2`` scaled (B, 8)."""
     a = np.ascontiguousarray(geometry.a, dtype=np.float64)
     b = np.ascontiguousarray(geometry.b, dtype=np.float64)
-    Qs, Qmag = _scaled_q(a.tobytes(), b.tobytes(), float(ell))
+    Qs, Qmag, qn, P = _scaled_q(a.tobytes(), b.tobytes(), float(ell))
     s = _row_scale(ell)
     C = np.zeros((len(lengths), 8))
     ab = np.sum(a * a, axis=1) + np.sum(b * b, axis=1)
@@ -185,7 +208,7 @@ def _scaled_system(
     C[:, 6] = -1.0
     Cabs = np.zeros((len(lengths), 8))
     Cabs[:, :6] = ab + lengths**2
-    return Qs, Qmag, s * C, s * Cabs
+    return Qs, Qmag, qn, P, s * C, s * Cabs
 
 
 def _inverse(J: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
@@ -206,7 +229,7 @@ def _inverse(J: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
 
 def _kantorovich(geometry: Geometry, lengths: FloatArray, x: FloatArray, ell: float) -> dict[str, FloatArray]:
     """The certificate quantities of a batch ``lengths (B, 6)``, ``x (B, 8)`` sharing the frame unit ``ell``."""
-    Qs, Qmag, Cs, Cabs = _scaled_system(geometry, lengths, ell)
+    Qs, Qmag, qn, P, Cs, Cabs = _scaled_system(geometry, lengths, ell)
     xs = x.copy()
     xs[:, 4:] /= ell
     ax = np.abs(xs)
@@ -221,7 +244,8 @@ def _kantorovich(geometry: Geometry, lengths: FloatArray, x: FloatArray, ell: fl
         # E = I - A J_exact
         AJ = A @ J
         E = np.eye(8) - AJ
-        normE = _fro(E, (-2, -1)) * _UP + _G80 * _fro(aA @ np.abs(J) + np.eye(8), (-2, -1)) + normA * _fro(dJ, (-2, -1))
+        normB = (normA * _fro(J, (-2, -1)) + 3.0) * _UP  # >= || |A| |J| + I ||_F (sub-multiplicative)
+        normE = _fro(E, (-2, -1)) * _UP + _G80 * normB + normA * _fro(dJ, (-2, -1))
         beta = _UP / (1.0 - normE)
         # || A f_exact ||
         g = np.einsum("bmi,bi->bm", A, f)
@@ -232,16 +256,17 @@ def _kantorovich(geometry: Geometry, lengths: FloatArray, x: FloatArray, ell: fl
             + normA * np.linalg.norm(df, axis=-1)
         )
         eta = beta * Af * _UP
-        # K >= sup ||A T(v)||: W_m = sum_i A_mi Q_i, K^2 <= lambda_max(sum_m W_m^2)
-        W = np.einsum("bmi,ijk->bmjk", A, Qs)
-        M = np.einsum("bmjk,bmkl->bjl", W, W)
+        # K >= sup ||A T(v)||: K^2 >= lambda_max(M), M = sum_m W_m W_m^T, W_m = sum_i A_mi Q_i
+        # (A^T A) by einsum and the sum over the 36 pairs by one matrix product per answer: a batch gives every
+        # answer the bits of its single call
+        G = np.einsum("bmi,bmk->bik", A, A)[:, None, _IU, _KU]
+        M = _gram(np.matmul(G, P)[:, 0])
         lam = np.full(len(x), np.inf)
         fin = ok & np.all(np.isfinite(M), axis=(-2, -1))
         if np.any(fin):
-            lam[fin] = np.linalg.eigvalsh(M[fin])[:, -1]
-        tr = np.sum(W * W, axis=(1, 2, 3))
-        dW = _G80 * _fro(np.einsum("bmi,ijk->bmjk", aA, Qmag), (1, 2, 3))
-        K = (np.sqrt(np.maximum(lam, 0.0) + (_G80 + 64 * _U) * tr * _UP) + dW) * _UP
+            lam[fin] = lambda_max_bound(M[fin])
+        dM = _G80 * np.sum((aA @ qn) ** 2, axis=-1) * _UPN  # >= ||M~ - M||_2
+        K = np.sqrt((lam + dM) * _UP) * _UP
         omega = beta * K * _UP
         h = omega * eta * _UP
     good = ok & (normE < 0.5) & np.isfinite(h)
@@ -251,6 +276,50 @@ def _kantorovich(geometry: Geometry, lengths: FloatArray, x: FloatArray, ell: fl
         "omega": np.where(good, omega, np.inf), "h": h, "margin": np.where(good, eta - beta * naive, np.inf),
         "xs": xs,
     }  # fmt: skip
+
+
+def _gram(upper: FloatArray) -> FloatArray:
+    """The exactly symmetric (..., 8, 8) matrices of upper triangles (..., 36) (:data:`_IU`, :data:`_KU`)."""
+    M = np.empty(upper.shape[:-1] + (8, 8))
+    M[..., _IU, _KU] = upper
+    M[..., _KU, _IU] = upper
+    return M
+
+
+_LOWER = np.tril(np.ones((8, 8), dtype=bool), -1)
+
+
+def _mirror(X: FloatArray) -> FloatArray:
+    """The upper triangle of each ``X`` (..., 8, 8) mirrored: exactly symmetric."""
+    return np.where(_LOWER, np.swapaxes(X, -1, -2), X)
+
+
+def lambda_max_bound(M: FloatArray) -> FloatArray:
+    r"""A rigorous upper bound of the spectral radius of each exactly symmetric, finite ``M`` (..., 8, 8).
+
+    With ``X_0 = 2^-e M`` (largest ``|entry|`` in ``[1/2, 1)``: exact, no overflow, ``rho(X_0) >= 1/2``) and
+    ``X_{k+1} = fl(X_k X_k)`` (mirrored), ``rho(X_k)^2 = rho(X_k^2) <= rho(X_{k+1}) + gamma_8 ||X_k||_F^2``
+    (Weyl; ``|fl(X X) - X X| <= gamma_8 |X| |X|`` elementwise and ``|| |X| |X| ||_2 <= ||X||_F^2``) and
+    ``rho(X_p) <= ||X_p||_F``, so
+
+    .. math:: \rho(M) \le 2^e\, b_0, \quad b_p = \|X_p\|_F, \quad b_k = \sqrt{b_{k+1} + \gamma_8 \|X_k\|_F^2},
+
+    every step rounded upward; ``p = SQUARINGS``. Exact arithmetic would give
+    ``||M^(2^p)||_F^(2^-p) = tr(M^(2^(p+1)))^(2^-(p+1))``, between ``rho(M)`` and ``8^(2^-(p+1)) rho(M)``
+    (the lower end when one eigenvalue dominates). No eigensolver: the certificate's Lipschitz bound (Eq. 35).
+    """
+    M = np.asarray(M, dtype=float)
+    top = np.max(np.abs(M), axis=(-2, -1))
+    _, e = np.frexp(top)
+    X = M * np.ldexp(1.0, -e)[..., None, None]
+    errs = []
+    for _ in range(SQUARINGS):
+        errs.append(_G8 * np.sum(X * X, axis=(-2, -1)) * _UPN + _TINY)
+        X = _mirror(X @ X)
+    b = np.sqrt(np.sum(X * X, axis=(-2, -1)) * _UPN) * _UP
+    for err in reversed(errs):
+        b = np.sqrt((b + err) * _UP) * _UP
+    return np.where(top > 0.0, np.ldexp(b, e), 0.0)
 
 
 def _pose_radii(x: FloatArray, xs: FloatArray, ell: FloatArray, r_plus: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -2,13 +2,19 @@ r"""The Kantorovich certificate of ONE answer as a compiled kernel (numba): :fun
 
 The arithmetic of :func:`isolator.fk.certificate.certify` (Eqs. 27, 31, 32, 35; the bounds, the
 rounding margins and the pose radii of that module's docstring, unchanged) for a single ``x``,
-written as loops so one call costs microseconds instead of the ~300 us of NumPy's small-array
+written as loops so one call costs a few microseconds instead of the ~300 us of NumPy's small-array
 overhead; the lean API (``forward_kinematics(..., trace=False)``) certifies every answer with it.
 Sums run in another order than NumPy's ``einsum`` and the inverse of ``J(x)`` is a Gauss-Jordan
-elimination instead of LAPACK's: the computed ``h, eta, omega`` differ from :func:`certify`'s in the
-last bits, and the bounds stay rigorous because every margin (``gamma_n`` times sums of absolute
-values, ``||I - A J||`` for the inexact inverse) holds for any summation order and any approximate
-inverse. ``tests/fk/test_certificate_kernel.py`` checks the two against each other.
+elimination instead of LAPACK's: the computed ``h, eta, omega`` differ from :func:`certify`'s by
+rounding (``eta`` and ``h`` by up to ~0.5 % at a root, where ``f(x)`` is rounding noise; ``omega`` by
+~1e-9), and the bounds stay rigorous because every margin (``gamma_n`` times sums of absolute values,
+``||I - A J||`` for the inexact inverse) holds for any summation order and any approximate inverse.
+``tests/fk/test_certificate_kernel.py`` checks the two against each other.
+
+Where the cost goes: ``M = sum_m W_m W_m^T`` is formed as ``sum_{i <= k} (A^T A)_ik (Q_i Q_k + Q_k Q_i)``
+from the cached products (about 1600 multiply-adds instead of the 8200 of the tensor ``W = A Q``), and
+``lambda_max(M)`` is bounded by four squarings (:func:`isolator.fk.certificate.lambda_max_bound`), not by
+an eigensolver.
 
 References
 ----------
@@ -23,130 +29,191 @@ import numpy as np
 from numba import njit, prange
 
 from ..geometry import Geometry
-from .certificate import _G9, _G80, _U, _UP, Certificate, _gamma, _row_scale, _scaled_q, certificate_message
-from .compiled import _gauss_inverse
+from .certificate import (
+    _G8,
+    _G9,
+    _G80,
+    _TINY,
+    _UP,
+    _UPN,
+    SQUARINGS,
+    Certificate,
+    _gamma,
+    _row_scale,
+    _scaled_q,
+    certificate_message,
+)
+from .kernels import _gauss_inverse_flat
 
-__all__ = ["certify_one", "certified_many"]
+__all__ = ["certify_one", "certified_many", "kantorovich_one", "lambda_max_bound_one"]
 
-_G8, _G32 = _gamma(8), _gamma(32)
+_G32 = _gamma(32)
 _SQRT2 = math.sqrt(2.0)
 
 
-@njit(cache=True, error_model="numpy")
-def _fro(v):  # type: ignore[no-untyped-def]
+#: Rows of the (rows, 8) work array of :func:`kantorovich_one`
+WORK_ROWS = 66
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _square(X, Y):  # type: ignore[no-untyped-def]
+    """``Y <- fl(X X)`` for an exactly symmetric 8 x 8 ``X`` (upper triangle, mirrored); returns ``||X||_F^2``."""
     s = 0.0
-    for e in v.ravel():
-        s += e * e
-    return np.sqrt(s)
+    for j in range(8):
+        for k in range(8):
+            s += X[j, k] * X[j, k]
+        for l in range(j, 8):
+            t = 0.0
+            for k in range(8):
+                t += X[j, k] * X[k, l]
+            Y[j, l] = t
+            Y[l, j] = t
+    return s
 
 
 @njit(cache=True, error_model="numpy")
-def kantorovich_one(Qs, Qmag, Cs, Cabs, x, ell, out):  # type: ignore[no-untyped-def]
-    """``out[:] = (ok, good, normE, eta, omega, h, margin, r_minus, r_plus, mm, deg)`` of one answer ``x`` (8,).
+def lambda_max_bound_one(M, X, Y, errs):  # type: ignore[no-untyped-def]
+    """:func:`isolator.fk.certificate.lambda_max_bound` of one exactly symmetric, finite 8 x 8 ``M``; ``X, Y``
+    (8, 8) and ``errs`` (>= SQUARINGS,) work space."""
+    top = 0.0
+    for j in range(8):
+        for k in range(8):
+            top = max(top, abs(M[j, k]))
+    if top == 0.0:
+        return 0.0
+    e = math.frexp(top)[1]
+    sc = math.ldexp(1.0, -e)
+    for j in range(8):
+        for k in range(8):
+            X[j, k] = M[j, k] * sc
+    for q in range(SQUARINGS):
+        if q % 2 == 0:
+            errs[q] = _G8 * _square(X, Y) * _UPN + _TINY
+        else:
+            errs[q] = _G8 * _square(Y, X) * _UPN + _TINY
+    Z = X if SQUARINGS % 2 == 0 else Y
+    s = 0.0
+    for j in range(8):
+        for k in range(8):
+            s += Z[j, k] * Z[j, k]
+    b = np.sqrt(s * _UPN) * _UP
+    for q in range(SQUARINGS - 1, -1, -1):
+        b = np.sqrt((b + errs[q]) * _UP) * _UP
+    return math.ldexp(b, e)
 
-    ``Qs, Qmag`` (8, 8, 8) and ``Cs, Cabs`` (8,) of the scaled frame (:mod:`isolator.fk.certificate`).
+
+@njit(cache=True, error_model="numpy")
+def kantorovich_one(Qs, Qmag, qn, P, Cs, Cabs, x, ell, out, work):  # type: ignore[no-untyped-def]
+    """``out[:] = (ok, good, normE, eta, omega, h, margin, r_minus, r_plus, mm, deg, max|f'_i / s_i|)`` of one
+    answer ``x`` (8,); the last is ``max|f_i(x)|`` of Eq. 32 unscaled (mm^2 for the legs; the row scales ``s_i``
+    are powers of two, so this is exact).
+
+    ``Qs, Qmag`` (8, 8, 8), ``qn = ||Qmag_i||_F`` (8,), the products ``P`` (36, 36) and ``Cs, Cabs`` (8,) of the
+    scaled frame (:func:`isolator.fk.certificate._scaled_q`); ``work`` (:data:`WORK_ROWS`, 8) scratch space.
     """
     n = 8
-    xs = x.copy()
-    for j in range(4, 8):
-        xs[j] = x[j] / ell
-    ax = np.abs(xs)
-    f = np.empty(n)
-    df = np.empty(n)
-    J = np.empty((n, n))
-    dJ = np.empty((n, n))
-    for i in range(n):  # j outer, k inner: contiguous in Q[i, j, :]
-        for k in range(n):
-            J[i, k] = 0.0
-            dJ[i, k] = 0.0
-        for j in range(n):
-            xj = xs[j]
-            aj = ax[j]
-            for k in range(n):
-                J[i, k] += xj * Qs[i, j, k]
-                dJ[i, k] += aj * Qmag[i, j, k]
+    J, A, T, G, M, X, Y = work[0:8], work[8:16], work[16:24], work[24:32], work[32:40], work[40:48], work[48:56]
+    xs, ax, f, df = work[56], work[57], work[58], work[59]
+    u = work[60:65].reshape(40)  # the 36 upper-triangle entries of M
+    for j in range(n):
+        xs[j] = x[j] / ell if j >= 4 else x[j]
+        ax[j] = abs(xs[j])
+    dj2 = 0.0
+    fmax = 0.0
+    ok = True
+    for i in range(n):
         fi = 0.0
         di = 0.0
-        for k in range(n):
-            fi += J[i, k] * xs[k]
-            di += dJ[i, k] * ax[k]
-            dJ[i, k] *= _G80
+        for k in range(n):  # J_ik = sum_j x_j Q_ijk; gamma_80 t bounds its rounding, t = sum_j |x_j| Qmag_ijk
+            s = 0.0
+            t = 0.0
+            for j in range(n):
+                s += xs[j] * Qs[i, j, k]
+                t += ax[j] * Qmag[i, j, k]
+            J[i, k] = s
+            ok = ok and np.isfinite(s)
+            fi += s * xs[k]
+            di += t * ax[k]
+            dj2 += t * t
         f[i] = 0.5 * fi + Cs[i]
         df[i] = _G80 * (0.5 * di + abs(Cs[i])) + (_G9 + _G80) * Cabs[i]
-    ok = True
-    for v in J.ravel():
-        if not np.isfinite(v):
-            ok = False
-    A = np.full((n, n), np.nan)
+        # f' = s f with s = ell^-2, 1, 1 / ell (exact): max|f| of Eq. 32 in mm^2
+        fu = abs(f[i]) * (ell * ell if i < 6 else (ell if i == 7 else 1.0))
+        if not (fu <= fmax):
+            fmax = fu
+    if ok:  # A <- J^-1: the driver's Gauss-Jordan inverse on the flat view (T, rows 16-23, is destroyed)
+        for i in range(n):
+            for k in range(n):
+                T[i, k] = J[i, k]
+        ok = _gauss_inverse_flat(work.reshape(work.size), 128, 64)
     if ok:
-        ok = _gauss_inverse(J.copy(), A)
-        for v in A.ravel():
-            if not np.isfinite(v):
-                ok = False
-    aA = np.abs(A)
-    normA = _fro(A)
-    # E = I - A J, B = |A| |J| + I, g = A f, |A| |f| (loops: no BLAS call for 8 x 8)
+        for i in range(n):
+            for k in range(n):
+                ok = ok and np.isfinite(A[i, k])
+    if not ok:
+        A[:, :] = np.nan
+    # ||A||, E = I - A J, g = A f, |A| |f| (loops: no BLAS call for 8 x 8); || |A| |J| + I ||_F <= ||A|| ||J|| + 3
+    a2 = 0.0
     e2 = 0.0
-    b2 = 0.0
+    j2 = 0.0
     g2 = 0.0
     h2 = 0.0
+    df2 = 0.0
     for m in range(n):
         gm = 0.0
         hm = 0.0
         for i in range(n):
             gm += A[m, i] * f[i]
-            hm += aA[m, i] * abs(f[i])
+            hm += abs(A[m, i]) * abs(f[i])
+            a2 += A[m, i] * A[m, i]
         g2 += gm * gm
         h2 += hm * hm
+        df2 += df[m] * df[m]
         for k in range(n):
             s = 0.0
-            t = 0.0
             for i in range(n):
                 s += A[m, i] * J[i, k]
-                t += aA[m, i] * abs(J[i, k])
             d = (1.0 if m == k else 0.0) - s
             e2 += d * d
-            t += 1.0 if m == k else 0.0
-            b2 += t * t
-    normE = np.sqrt(e2) * _UP + _G80 * np.sqrt(b2) + normA * _fro(dJ)
+            j2 += J[m, k] * J[m, k]
+    normA = np.sqrt(a2)
+    normE = np.sqrt(e2) * _UP + _G80 * (normA * np.sqrt(j2) + 3.0) * _UP + normA * _G80 * np.sqrt(dj2)
     beta = _UP / (1.0 - normE)
     naive = np.sqrt(g2)
-    Af = naive * _UP + _G80 * np.sqrt(h2) + normA * _fro(df)
+    Af = naive * _UP + _G80 * np.sqrt(h2) + normA * np.sqrt(df2)
     eta = beta * Af * _UP
-    # W_m = sum_i A_mi Q_i; M = sum_m W_m^2; tr = sum W^2; dW = ||sum_i |A_mi| Qmag_i||_F
-    W = np.zeros((n, n, n))
-    D = np.empty((n, n))
+    # M = sum_m W_m W_m^T = sum_{i <= k} (A^T A)_ik P_(i,k) (upper triangles); ||M~ - M||_2 <= gamma_80 |||A| q||^2
     dw2 = 0.0
-    for m in range(n):  # i outer, (j, k) inner: contiguous
-        D[:, :] = 0.0
+    for i in range(n):
+        for k in range(n):
+            G[i, k] = 0.0
+    for m in range(n):
+        dwm = 0.0
         for i in range(n):
             ami = A[m, i]
-            bmi = aA[m, i]
-            for j in range(n):
-                for k in range(n):
-                    W[m, j, k] += ami * Qs[i, j, k]
-                    D[j, k] += bmi * Qmag[i, j, k]
-        for j in range(n):
-            for k in range(n):
-                dw2 += D[j, k] * D[j, k]
-    M = np.zeros((n, n))
-    tr = 0.0
-    for m in range(n):
-        for j in range(n):
-            for k in range(n):
-                w = W[m, j, k]
-                tr += w * w
-                for l in range(n):
-                    M[j, l] += w * W[m, k, l]
-    lam = np.inf
+            dwm += abs(ami) * qn[i]
+            for k in range(i, n):
+                G[i, k] += ami * A[m, k]
+        dw2 += dwm * dwm
+    for e in range(36):
+        u[e] = 0.0
+    p = 0
+    for i in range(n):
+        for k in range(i, n):
+            g = G[i, k]
+            for e in range(36):
+                u[e] += g * P[p, e]
+            p += 1
+    e = 0
     fin = ok
-    for v in M.ravel():
-        if not np.isfinite(v):
-            fin = False
-    if fin:
-        lam = np.linalg.eigvalsh(M)[-1]
-    dW = _G80 * np.sqrt(dw2)
-    K = (np.sqrt(max(lam, 0.0) + (_G80 + 64 * _U) * tr * _UP) + dW) * _UP
+    for j in range(n):
+        for l in range(j, n):
+            M[j, l] = u[e]
+            M[l, j] = u[e]
+            fin = fin and np.isfinite(u[e])
+            e += 1
+    lam = lambda_max_bound_one(M, X, Y, work[65]) if fin else np.inf
+    K = np.sqrt((lam + _G80 * dw2 * _UPN) * _UP) * _UP
     omega = beta * K * _UP
     h = omega * eta * _UP
     good = ok and normE < 0.5 and np.isfinite(h)
@@ -195,6 +262,7 @@ def kantorovich_one(Qs, Qmag, Cs, Cabs, x, ell, out):  # type: ignore[no-untyped
     out[8] = r_plus
     out[9] = mm
     out[10] = deg
+    out[11] = fmax
 
 
 def certify_one(geometry: Geometry, lengths: np.ndarray, x: np.ndarray) -> Certificate:
@@ -204,8 +272,8 @@ def certify_one(geometry: Geometry, lengths: np.ndarray, x: np.ndarray) -> Certi
     """
     ell = 2.0 ** round(math.log2(float(np.mean(lengths))))
     a, b = geometry.a, geometry.b
-    Qs, Qmag = _scaled_q(np.ascontiguousarray(a, dtype=np.float64).tobytes(),
-                         np.ascontiguousarray(b, dtype=np.float64).tobytes(), ell)  # fmt: skip
+    Qs, Qmag, qn, P = _scaled_q(np.ascontiguousarray(a, dtype=np.float64).tobytes(),
+                                np.ascontiguousarray(b, dtype=np.float64).tobytes(), ell)  # fmt: skip
     s = _row_scale(ell)
     ab = np.sum(a * a, axis=1) + np.sum(b * b, axis=1)
     l2 = lengths * lengths
@@ -214,10 +282,11 @@ def certify_one(geometry: Geometry, lengths: np.ndarray, x: np.ndarray) -> Certi
     C[6] = -1.0
     Cabs = np.zeros(8)
     Cabs[:6] = ab + l2
-    out = np.empty(11)
-    kantorovich_one(Qs, Qmag, s * C, s * Cabs, np.ascontiguousarray(x, dtype=np.float64), ell, out)
+    out = np.empty(12)
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    kantorovich_one(Qs, Qmag, qn, P, s * C, s * Cabs, x, ell, out, np.empty((WORK_ROWS, 8)))
     ok, good = bool(out[0]), bool(out[1])
-    normE, eta, omega, h, margin, r_minus, r_plus, mm, deg = (float(v) for v in out[2:])
+    normE, eta, omega, h, margin, r_minus, r_plus, mm, deg = (float(v) for v in out[2:11])
     cert = good and h <= 0.5
     return Certificate(
         certified=cert, h=h, eta=eta, lipschitz=omega, existence_radius=r_minus, uniqueness_radius=r_plus,
@@ -227,9 +296,9 @@ def certify_one(geometry: Geometry, lengths: np.ndarray, x: np.ndarray) -> Certi
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
-def _kantorovich_many(Qs, Qmag, Cs, Cabs, X, ell, out):  # type: ignore[no-untyped-def]
+def _kantorovich_many(Qs, Qmag, qn, P, Cs, Cabs, X, ell, out):  # type: ignore[no-untyped-def]
     for p in prange(X.shape[0]):
-        kantorovich_one(Qs, Qmag, Cs[p], Cabs[p], X[p], ell, out[p])
+        kantorovich_one(Qs, Qmag, qn, P, Cs[p], Cabs[p], X[p], ell, out[p], np.empty((WORK_ROWS, 8)))
 
 
 def certified_many(geometry: Geometry, lengths: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -245,12 +314,12 @@ def certified_many(geometry: Geometry, lengths: np.ndarray, X: np.ndarray) -> np
     C = np.zeros((len(lengths), 8))
     Cabs = np.zeros((len(lengths), 8))
     C[:, :6], C[:, 6], Cabs[:, :6] = ab - l2, -1.0, ab + l2
-    out = np.zeros((len(lengths), 11))
+    out = np.zeros((len(lengths), 12))
     for e in np.unique(ells):
         idx = np.flatnonzero(ells == e)
-        Qs, Qmag = _scaled_q(a.tobytes(), b.tobytes(), float(e))
+        Qs, Qmag, qn, P = _scaled_q(a.tobytes(), b.tobytes(), float(e))
         s = _row_scale(float(e))
-        o = np.zeros((len(idx), 11))
-        _kantorovich_many(Qs, Qmag, C[idx] * s, Cabs[idx] * s, np.ascontiguousarray(X[idx]), float(e), o)
+        o = np.zeros((len(idx), 12))
+        _kantorovich_many(Qs, Qmag, qn, P, C[idx] * s, Cabs[idx] * s, np.ascontiguousarray(X[idx]), float(e), o)
         out[idx] = o
     return (out[:, 1] == 1.0) & (out[:, 5] <= 0.5)

@@ -3,12 +3,17 @@ r"""The lean single call: ``forward_kinematics(..., backend="numba", trace=False
 :func:`lean_kernel` runs the untraced compiled driver (:mod:`isolator.fk.compiled`, the same iterates
 as the traced run), decodes the pose of the returned iterate (Eqs. 20, 21), computes the IK check of
 Eq. 46 and the dual-quaternion residual, and the Kantorovich certificate
-(:func:`isolator.fk.certificate_kernel.kantorovich_one`); :func:`run_lean` turns that into the
-:class:`~isolator.fk.result.FKResult` that :func:`isolator.fk.result.finish` would build, with the
-same message. Anything unusual (an iterate without a decodable pose) goes through ``finish``.
-Per-geometry constants (``|a_i|^2 + |b_i|^2``, the scaled tensors) are cached. The pose and the leg
-error are computed by loops here and by NumPy in ``finish``: they agree to rounding
-(``tests/fk/test_batch.py``).
+(:func:`isolator.fk.certificate_kernel.kantorovich_one`), all into one output buffer; :func:`run_lean`
+turns that into the :class:`~isolator.fk.result.FKResult` that :func:`isolator.fk.result.finish` would
+build, with the same fields, values and messages. Anything unusual (an iterate without a decodable
+pose) goes through ``finish``. The pose and the leg error are computed by loops here and by NumPy in
+``finish``: they agree to rounding (``tests/fk/test_batch.py``, ``tests/fk/test_lean.py``).
+
+Where the time goes (issue 15: <= 20 us per call from Python, verification and certificate
+included): the per-geometry constants (``Q``, the joints, the certificate's scaled tensors and
+products) are packed into one cached array, so the compiled call takes 11 arguments; the result's
+arrays are disjoint views of the one output buffer, and the two frozen result objects are filled
+without their ``__init__`` (no checks to repeat: every value comes from the kernel).
 
 References
 ----------
@@ -18,7 +23,6 @@ Zheng et al. (2023), Eqs. 17, 20, 21, 32-36, 46.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from functools import lru_cache
 from typing import Any
 
@@ -28,29 +32,49 @@ from numba import njit
 from ..geometry import Geometry
 from . import methods as M
 from .certificate import Certificate, _row_scale, _scaled_q, certificate_message
-from .certificate_kernel import kantorovich_one
-from .compiled import _solve_opts
-from .result import FKResult, Problem, finish, outcome_message
+from .certificate_kernel import WORK_ROWS, kantorovich_one
+from .compiled import WORK_SIZE, _solve_opts
+from .result import FKResult, Problem, TerminationCondition, finish, outcome_message
 
-__all__ = ["lean_kernel", "run_lean"]
+__all__ = ["lean_kernel", "run_lean", "OUT_SIZE"]
 
 _NUMBA_OPS = {"backend": "numba: operation counts are recorded by the numpy backend"}
 _NEWTON_EULER = M.METHOD_CODES["newton_euler"]
 
+#: Layout of the ``out`` buffer of :func:`lean_kernel` (offsets, float64): the returned dual quaternion, the
+#: pose, the scalars, the certificate (:func:`~isolator.fk.certificate_kernel.kantorovich_one`'s first 11),
+#: newton_euler's ``y``, and a copy of the returned iterate for ``iterates`` and for ``native_iterates``.
+_X, _P, _R, _S, _CERT, _Y, _ITS, _NAT = 0, 8, 11, 20, 26, 37, 43, 51
+OUT_SIZE = 59
+#: ``out[_S:_S + 6]``: iterations, status, max|f| (the solver's), decodable (1/0), leg error (mm), max|f| of Eq. 32
+_IT, _ST, _RES, _OK, _LEG, _FDQ = range(_S, _S + 6)
 
 #: The last (geometry, ell, constants) of :func:`run_lean` (a Geometry is frozen: identity is enough).
 _LAST: list[tuple[Any, float, tuple[Any, ...]]] = []
 
 
+#: Layout of the packed constants of :func:`_constants` (offsets, float64): ``Q`` (8, 8, 8) of Eq. 32, ``a``,
+#: ``b`` (6, 3), ``|a_i|^2 + |b_i|^2`` (6), the certificate's ``Qs``, ``Qmag`` (8, 8, 8), ``q`` (8), ``P`` (36, 36)
+#: and row scales (8) (:func:`isolator.fk.certificate._scaled_q`). One array: one argument of the compiled call.
+_KQ, _KA, _KB, _KAB, _KQS, _KQM, _KQN, _KP, _KS = 0, 512, 530, 548, 556, 1068, 1580, 1588, 2884
+_K_SIZE = 2892
+
+
 @lru_cache(maxsize=64)
-def _constants(a_bytes: bytes, b_bytes: bytes, ell: float) -> tuple[Any, ...]:
+def _constants(a_bytes: bytes, b_bytes: bytes, ell: float) -> tuple[Any, Any]:
+    """The packed constants (layout above) of one geometry and frame unit ``ell``, and ``Q``; cached."""
     from ..model.quadratic import _cached_q
 
-    a = np.frombuffer(a_bytes, dtype=np.float64).reshape(6, 3).copy()
-    b = np.frombuffer(b_bytes, dtype=np.float64).reshape(6, 3).copy()
-    Qs, Qmag = _scaled_q(a_bytes, b_bytes, ell)
+    a = np.frombuffer(a_bytes, dtype=np.float64).reshape(6, 3)
+    b = np.frombuffer(b_bytes, dtype=np.float64).reshape(6, 3)
+    Q = _cached_q(a_bytes, b_bytes)
+    Qs, Qmag, qn, P = _scaled_q(a_bytes, b_bytes, ell)
     ab = np.sum(a * a, axis=1) + np.sum(b * b, axis=1)
-    return np.ascontiguousarray(_cached_q(a_bytes, b_bytes)), a, b, ab, Qs, Qmag, _row_scale(ell)
+    K = np.concatenate([v.ravel() for v in (Q, a, b, ab, np.zeros(2), Qs, Qmag, qn, P, _row_scale(ell))])
+    if K.shape != (_K_SIZE,):  # pragma: no cover - the layout above
+        raise RuntimeError(f"packed constants: {K.shape[0]} floats, the layout has {_K_SIZE}")
+    K.setflags(write=False)
+    return K, Q
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -142,96 +166,101 @@ def euler_pose(y, P, R, x):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, error_model="numpy")
-def lean_kernel(
-    method,
-    Q,
-    a,
-    b,
-    ab,
-    lengths,
-    x0,
-    f_tol,
-    max_iter,
-    x_max,
-    restart_after,
-    skip_tol,
-    Qs,
-    Qmag,
-    srow,
-    ell,
-    xout,
-    P,
-    R,
-    res,
-):  # type: ignore[no-untyped-def]
-    """Solve, decode, verify, certify. ``res = (iterations, status, max|f|, decodable, leg_error, max|f_dq|,
-    11 certificate quantities, newton_euler's y (6))``; ``xout`` (8,) the returned dual quaternion (for
-    ``newton_euler`` that of its pose), ``P`` (3,), ``R`` (3, 3)."""
+def lean_kernel(method, K, ell, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, out):  # type: ignore[no-untyped-def]
+    """Solve, decode, verify, certify into ``out`` (:data:`OUT_SIZE`,; offsets above), with the packed constants
+    ``K`` of :func:`_constants`. ``x0`` is a dual quaternion for every method (``newton_euler`` starts from its
+    pose, :func:`euler_start`); returns False (and does nothing else) if it has no pose there. ``out[_X:]`` is
+    the returned dual quaternion (for ``newton_euler`` that of its pose)."""
+    Q = K[_KQ:_KA].reshape((8, 8, 8))
+    a = K[_KA:_KB].reshape((6, 3))
+    b = K[_KB:_KAB].reshape((6, 3))
     C = np.zeros(8)
     Cabs = np.zeros(8)
     for i in range(6):
         l2 = lengths[i] * lengths[i]
-        C[i] = ab[i] - l2
-        Cabs[i] = ab[i] + l2
+        C[i] = K[_KAB + i] - l2
+        Cabs[i] = K[_KAB + i] + l2
     C[6] = -1.0
-    work = np.empty(6 * 64 + 8 * 8)
-    it, st, r = _solve_opts(
-        method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, xout, work
-    )
-    res[0], res[1], res[2] = it, st, r
+    work = np.empty(WORK_SIZE)
+    xout = out[_X : _X + 8]
+    R = out[_R : _R + 9].reshape((3, 3))
     if method == _NEWTON_EULER:
-        y = xout[:6].copy()
-        ok = euler_pose(y, P, R, xout)
+        z0 = np.empty(6)
+        if not euler_start(x0, z0):
+            return False
+        y = out[_Y : _Y + 6]
+        it, st, r = _solve_opts(
+            method, Q, C, a, b, lengths, z0, f_tol, max_iter, x_max, restart_after, skip_tol, y, work
+        )
+        ok = euler_pose(y, out[_P : _P + 3], R, xout)
         for i in range(6):
             ok = ok and np.isfinite(y[i])
-        for i in range(6):
-            res[17 + i] = y[i]
+            out[_NAT + i] = y[i]
     else:
-        ok = _decode(xout, P, R)
-    res[3] = 1.0 if ok else 0.0
-    if not ok:
-        return
-    verify(Q, a, b, C, Cabs, lengths, xout, P, R, Qs, Qmag, srow, ell, res)
+        it, st, r = _solve_opts(
+            method, Q, C, a, b, lengths, x0, f_tol, max_iter, x_max, restart_after, skip_tol, xout, work
+        )
+        ok = _decode(xout, out[_P : _P + 3], R)
+        for i in range(8):
+            out[_NAT + i] = xout[i]
+    for i in range(8):
+        out[_ITS + i] = xout[i]
+    out[_IT], out[_ST], out[_RES] = it, st, r
+    out[_OK] = 1.0 if ok else 0.0
+    if ok:
+        verify(K, a, b, C, Cabs, lengths, ell, out)
+    return True
 
 
 @njit(cache=True, error_model="numpy")
-def verify(Q, a, b, C, Cabs, lengths, x, P, R, Qs, Qmag, srow, ell, res):  # type: ignore[no-untyped-def]
-    """IK check (Eq. 46), ``max|f|`` of Eq. 32 and the certificate of a decoded answer into ``res[4:]``."""
+def verify(K, a, b, C, Cabs, lengths, ell, out):  # type: ignore[no-untyped-def]
+    """IK check (Eq. 46), ``max|f|`` of Eq. 32 and the certificate of the decoded answer ``out[_X:]`` into ``out``."""
+    x = out[_X : _X + 8]
+    P = out[_P : _P + 3]
+    R = out[_R : _R + 9]
     le = 0.0
     for i in range(6):
         s = 0.0
         for j in range(3):
-            v = P[j] + R[j, 0] * a[i, 0] + R[j, 1] * a[i, 1] + R[j, 2] * a[i, 2] - b[i, j]
+            v = P[j] + R[3 * j] * a[i, 0] + R[3 * j + 1] * a[i, 1] + R[3 * j + 2] * a[i, 2] - b[i, j]
             s += v * v
         e = abs(np.sqrt(s) - lengths[i])
         if not (e <= le):
             le = e
-    res[4] = le
-    fm = 0.0
+    out[_LEG] = le
+    Cs = np.empty(8)
+    Ca = np.empty(8)
     for i in range(8):
-        acc = 0.0
-        for j in range(8):
-            for k in range(8):
-                acc += x[j] * Q[i, j, k] * x[k]
-        fi = abs(0.5 * acc + C[i])
-        if not (fi <= fm):
-            fm = fi
-    res[5] = fm
-    kantorovich_one(Qs, Qmag, srow * C, srow * Cabs, x, ell, res[6:])
+        Cs[i] = K[_KS + i] * C[i]
+        Ca[i] = K[_KS + i] * Cabs[i]
+    cert = np.empty(12)
+    kantorovich_one(K[_KQS:_KQM].reshape((8, 8, 8)), K[_KQM:_KQN].reshape((8, 8, 8)), K[_KQN:_KP],
+                    K[_KP:_KS].reshape((36, 36)), Cs, Ca, x, ell, cert, np.empty((WORK_ROWS, 8)))  # fmt: skip
+    for i in range(11):
+        out[_CERT + i] = cert[i]
+    out[_FDQ] = cert[11]
 
 
-def _finish(pb: Problem, Q: Any, dq: Any, native: Any, res: Any, n_it: int, status: int, pose: Any) -> FKResult:
+def _finish(pb: Problem, Q: Any, dq: Any, native: Any, hist: Any, n_it: int, status: int, pose: Any) -> FKResult:
+    """The general path (:func:`isolator.fk.result.finish`) for an answer without a finite pose."""
+    from dataclasses import replace
+
     from ..model.quadratic import quadratic_system
 
     pb = replace(pb, Q=Q.copy(), C=quadratic_system(pb.g, pb.lengths)[1])
-    return finish(pb, dq, native, res[2:3].copy(), n_it, status, dict(_NUMBA_OPS), "numba", pose=pose, trace=False)
+    return finish(pb, dq, native, hist, n_it, status, dict(_NUMBA_OPS), "numba", pose=pose, trace=False)
 
 
-def run_lean(pb: Problem, restart_after: int, skip_tol: float) -> FKResult:
-    """The :class:`FKResult` of ``pb`` by :func:`lean_kernel` (``newton_euler`` starts from the pose of ``pb.x0``)."""
-    g: Geometry = pb.g
-    L, cond = pb.lengths, pb.cond
-    ell = 2.0 ** round(math.log2(sum(L.tolist()) / 6.0))  # isolator.fk.certificate.scale_length (np.mean: the same sum)
+def run_lean(
+    method: str, g: Geometry, lengths: Any, x0: Any, cond: TerminationCondition, restart_after: int,
+    skip_tol: float, length_sum: float | None = None,
+) -> FKResult:  # fmt: skip
+    """The :class:`FKResult` of validated arguments by :func:`lean_kernel` (``newton_euler`` starts from the pose
+    of ``x0``). ``length_sum``: ``sum(lengths)`` if the caller has it (the frame unit of the certificate)."""
+    L = lengths
+    if length_sum is None:
+        length_sum = sum(L.tolist())
+    ell = 2.0 ** round(math.log2(length_sum / 6.0))  # isolator.fk.certificate.scale_length (np.mean: the same sum)
     last = _LAST[0] if _LAST else None
     if last is not None and last[0] is g and last[1] == ell:  # the same Geometry object again (a controller)
         consts = last[2]
@@ -242,50 +271,64 @@ def run_lean(pb: Problem, restart_after: int, skip_tol: float) -> FKResult:
             ell,
         )
         _LAST[:] = [(g, ell, consts)]
-    Q, a, b, ab, Qs, Qmag, srow = consts
-    euler = pb.method == "newton_euler"
-    z0 = pb.x0
-    if euler:
-        z0 = np.empty(6)
-        if not euler_start(pb.x0, z0):  # pragma: no cover - _check_x0 rejects q_r = 0
-            raise ValueError("x0 has no pose (q_r = 0)")
-    xout, P, R, res = np.empty(8), np.empty(3), np.empty((3, 3)), np.zeros(23)
-    code = M.METHOD_CODES[pb.method]
-    lean_kernel(code, Q, a, b, ab, L, z0, cond.f_tol, cond.max_iter, cond.x_max, restart_after, skip_tol,
-                Qs, Qmag, srow, ell, xout, P, R, res)  # fmt: skip
-    n_it, status = int(res[0]), int(res[1])
-    if euler and res[3] == 0.0:  # no finite pose: the general path
-        from ..quaternion import dual_quaternion_from_pose, rotation_from_euler
+    out = np.empty(OUT_SIZE)
+    if not lean_kernel(M.METHOD_CODES[method], consts[0], ell, L, x0, cond.f_tol, cond.max_iter, cond.x_max,
+                       restart_after, skip_tol, out):  # fmt: skip
+        raise ValueError("x0 has no pose (q_r = 0)")
+    v = out[_S:_Y].tolist()
+    n_it, status = int(v[0]), int(v[1])
+    euler = method == "newton_euler"
+    if v[_OK - _S] == 0.0:  # no finite pose: the general path
+        pb = Problem(method, g, L, None, None, x0, cond)  # type: ignore[arg-type]
+        hist = out[_RES : _RES + 1].copy()
+        if euler:
+            from ..quaternion import dual_quaternion_from_pose, rotation_from_euler
 
-        y = res[17:23].copy()
-        P, R = np.array(y[:3]), rotation_from_euler(y[3:])
-        with np.errstate(all="ignore"):
-            dq = dual_quaternion_from_pose(P, R)
-        return _finish(pb, Q, dq[None], y[None], res, n_it, status, (P, R))
-    if euler:
-        native = res[None, 17:23].copy()
-    elif res[3] == 0.0:  # no decodable pose: finish's fallback to x0
-        return _finish(pb, Q, xout[None], xout[None], res, n_it, status, None)
-    else:
-        native = xout[None].copy()
-    leg_error = float(res[4])
+            y = out[_Y : _Y + 6].copy()
+            P, R = np.array(y[:3]), rotation_from_euler(y[3:])
+            with np.errstate(all="ignore"):
+                dq = dual_quaternion_from_pose(P, R)
+            return _finish(pb, consts[1], dq[None], y[None], hist, n_it, status, (P, R))
+        x = out[_X : _X + 8].copy()
+        return _finish(pb, consts[1], x[None], x[None], hist, n_it, status, None)
+    return _result(out, v, method, n_it, status, 6 if euler else 8, cond, ell)
+
+
+_new, _set = object.__new__, object.__setattr__
+
+
+def _result(
+    out: Any, v: list[float], method: str, n_it: int, status: int, n: int, cond: TerminationCondition, ell: float
+) -> FKResult:
+    """The :class:`FKResult` (and :class:`~isolator.fk.certificate.Certificate`) that :func:`isolator.fk.result.finish`
+    would build from the decoded ``out`` of :func:`lean_kernel` (``v = out[_S:_Y]`` as floats): the same fields,
+    values and messages; the arrays
+    are disjoint views of ``out``, the objects are filled without ``__init__`` (frozen dataclasses, no checks to run).
+    """
+    leg_error = v[_LEG - _S]
+    ok, good, normE, eta, omega, h, margin, r_minus, r_plus, mm, deg = v[_CERT - _S :]
+    ok, good = ok == 1.0, good == 1.0
     name, text, converged = outcome_message(status, n_it, leg_error, cond)
-    ok, good = bool(res[6]), bool(res[7])
-    normE, eta, omega, h, margin, r_minus, r_plus, mm, deg = res[8:17].tolist()
     cok = good and h <= 0.5
-    cert = Certificate(
-        certified=cok, h=h, eta=eta, lipschitz=omega, existence_radius=r_minus, uniqueness_radius=r_plus,
-        unique_radius_mm=mm, unique_radius_deg=deg, scale_mm=ell, rounding_margin=margin,
-        message=certificate_message(cok, ok, good, normE, h, eta, omega, ell, r_minus, r_plus, mm, deg),
-    )  # fmt: skip
+    cert = _new(Certificate)
+    _set(cert, "__dict__", {
+        "certified": cok, "h": h, "eta": eta, "lipschitz": omega, "existence_radius": r_minus,
+        "uniqueness_radius": r_plus, "unique_radius_mm": mm, "unique_radius_deg": deg, "scale_mm": ell,
+        "rounding_margin": margin,
+        "message": certificate_message(cok, ok, good, normE, h, eta, omega, ell, r_minus, r_plus, mm, deg),
+    })  # fmt: skip
     certified = converged and cok
-    return FKResult(
-        x=xout, P=P, R=R, converged=converged, iterations=n_it, residual_history=res[2:3].copy(), message=text,
-        method=pb.method, leg_error=leg_error, status=name, iterates=xout[None].copy(),
-        native_iterates=native, dq_residual_history=res[5:6].copy(), operations=dict(_NUMBA_OPS),
-        backend="numba", certified=certified, unique_radius_mm=mm if certified else 0.0,
-        unique_radius_deg=deg if certified else 0.0, certificate=cert,
-    )  # fmt: skip
+    r = _new(FKResult)
+    _set(r, "__dict__", {
+        "x": out[_X : _X + 8], "P": out[_P : _P + 3], "R": out[_R : _R + 9].reshape(3, 3), "converged": converged,
+        "iterations": n_it, "residual_history": out[_RES : _RES + 1], "message": text, "method": method,
+        "leg_error": leg_error, "status": name, "iterates": out[None, _ITS : _ITS + 8],
+        "native_iterates": out[None, _NAT : _NAT + n], "dq_residual_history": out[_FDQ : _FDQ + 1],
+        "operations": dict(_NUMBA_OPS), "backend": "numba", "certified": certified,
+        "unique_radius_mm": mm if certified else 0.0, "unique_radius_deg": deg if certified else 0.0,
+        "certificate": cert, "other_mode_mm": None, "other_mode_deg": None, "assembly_modes": None,
+    })  # fmt: skip
+    return r
 
 
 @njit(cache=True, error_model="numpy")

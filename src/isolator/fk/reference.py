@@ -427,24 +427,30 @@ def fk_all_modes(pb: Problem, **options: Any) -> FKResult:
 # the public entry point
 # ---------------------------------------------------------------------------------------------
 _PAPER_X0: list[FloatArray] = []  # paper_initial_guess(), computed once
+_RUN_LEAN: list[Callable[..., FKResult]] = []  # isolator.fk.lean.run_lean, imported on first use (numba)
 
 
-def _check_lengths(lengths: ArrayLike) -> FloatArray:
-    """``check_array(lengths, "lengths", (6,), positive=True, unit="mm")``, with a fast path for a float64 (6,) array."""
+def _check_lengths(lengths: ArrayLike) -> tuple[FloatArray, float | None]:
+    """``check_array(lengths, "lengths", (6,), positive=True, unit="mm")`` and ``sum(lengths)`` (``None`` off the fast
+    path), with a fast path for a float64 (6,) array."""
     if type(lengths) is np.ndarray and lengths.dtype == np.float64 and lengths.shape == (6,):
-        if all(0.0 < v < math.inf for v in lengths.tolist()):  # NaN fails both tests
-            return lengths
-    return check_array(lengths, "lengths", (6,), positive=True, unit="mm")
+        t = lengths.tolist()
+        total = sum(t)
+        if total < math.inf and min(t) > 0.0:  # NaN: the sum is NaN and fails; inf: the sum is inf or NaN
+            return lengths, total
+    return check_array(lengths, "lengths", (6,), positive=True, unit="mm"), None
 
 
 def _check_x0(x0: ArrayLike | None) -> FloatArray:
+    """``x0`` validated (finite, shape (8,), ``q_r != 0``); ``None``: the paper's guess (one shared array: the lean
+    path only reads it, every other path copies it)."""
     if x0 is None:
         if not _PAPER_X0:
             _PAPER_X0.append(paper_initial_guess())
-        return _PAPER_X0[0].copy()
+        return _PAPER_X0[0]
     if type(x0) is np.ndarray and x0.dtype == np.float64 and x0.shape == (8,):
         t = x0.tolist()
-        if all(-math.inf < v < math.inf for v in t) and any(t[:4]):
+        if -math.inf < sum(t) < math.inf and (t[0] or t[1] or t[2] or t[3]):  # a finite sum: every entry finite
             return x0
     arr = check_array(x0, "x0 (q_r1, q_r2, q_r3, q_r0, q_d1, q_d2, q_d3, q_d0)", (8,))
     if not np.any(arr[:4]):
@@ -452,13 +458,28 @@ def _check_x0(x0: ArrayLike | None) -> FloatArray:
     return arr
 
 
+#: TerminationCondition by (type, value) of (tol, max_iter, leg_tol): a controller passes the same ones every call
+_CONDITIONS: dict[tuple[Any, ...], TerminationCondition] = {}
+
+
 def termination(tol: float, max_iter: int, leg_tol: float) -> TerminationCondition:
-    """The :class:`TerminationCondition` of the public arguments (``tol`` is ``f_tol``); a one-line error names them."""
+    """The :class:`TerminationCondition` of the public arguments (``tol`` is ``f_tol``); a one-line error names them.
+
+    Validated once per distinct ``(type, value)`` triple (cached; a NaN never matches, so it is checked each time).
+    """
+    key = (type(tol), tol, type(max_iter), max_iter, type(leg_tol), leg_tol)
     try:
-        return TerminationCondition(f_tol=tol, max_iter=max_iter, leg_tol=leg_tol)
+        return _CONDITIONS[key]
+    except (KeyError, TypeError):  # TypeError: an unhashable argument (rejected below)
+        pass
+    try:
+        cond = TerminationCondition(f_tol=tol, max_iter=max_iter, leg_tol=leg_tol)
     except ValueError as exc:
         msg = str(exc).replace("f_tol", "tol", 1) if str(exc).startswith("f_tol") else str(exc)
         raise ValueError(msg) from None
+    if len(_CONDITIONS) < 256 and all(type(v) in (int, float) for v in (tol, max_iter, leg_tol)):
+        _CONDITIONS[key] = cond
+    return cond
 
 
 def _broyden_options(options: dict[str, Any]) -> tuple[int, float]:
@@ -539,21 +560,28 @@ def forward_kinematics(
     ----------
     Zheng et al. (2023), Sec. 3.4, Sec. 4.3-4.4, Eqs. 32-40, 46.
     """
-    info = M.method_info(method)
-    check_keys(options, info.options, f"forward_kinematics(method={method!r})")
-    check_choice(backend, "backend", M.BACKENDS)
-    if not isinstance(trace, (bool, np.bool_)):
+    info = M.REGISTRY.get(method) if type(method) is str else None
+    if info is None:
+        info = M.method_info(method)  # raises: one line listing the methods
+    if options:
+        check_keys(options, info.options, f"forward_kinematics(method={method!r})")
+    if not (type(backend) is str and backend in M.BACKENDS):
+        check_choice(backend, "backend", M.BACKENDS)
+    if trace is not False and trace is not True and not isinstance(trace, np.bool_):
         raise ValueError(f"trace must be True or False; got {trace!r}")
-    lengths = _check_lengths(lengths)
+    lengths, length_sum = _check_lengths(lengths)
     x0 = _check_x0(x0)
     cond = termination(tol, max_iter, leg_tol)
-    restart_after, skip_tol = _broyden_options(options)
-    g = load_geometry(geometry)
-    if backend == "numba" and not trace and info.compiled:  # the lean path builds (Q, C) itself
-        from .lean import run_lean
+    restart_after, skip_tol = _broyden_options(options) if options else (1, 1e-12)
+    g = geometry if type(geometry) is Geometry else load_geometry(geometry)
+    if backend == "numba" and not trace and info.code >= 0:  # the lean path builds (Q, C) itself
+        if not _RUN_LEAN:
+            from .lean import run_lean
 
-        pb = Problem(method, g, lengths, None, None, x0, cond)  # type: ignore[arg-type]
-        return run_lean(pb, restart_after, skip_tol)
+            _RUN_LEAN.append(run_lean)
+        return _RUN_LEAN[0](method, g, lengths, x0, cond, restart_after, skip_tol, length_sum)
+    if _PAPER_X0 and x0 is _PAPER_X0[0]:
+        x0 = x0.copy()
     Q, C = quadratic_system(g, lengths)
     pb = Problem(method, g, lengths, Q, C, x0, cond)
     if method == "all_modes":
