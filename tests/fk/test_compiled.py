@@ -176,9 +176,114 @@ def test_solve6_reports_an_exactly_singular_system():
     assert not solved and fallback
 
 
+def test_solve6_pivot_block_with_a_zero_row_takes_the_fallback():
+    """A zero row in B1 (e.g. a leg vector that vanishes) has determinant 0: Gauss, finite, as LAPACK."""
+    Z = np.random.default_rng(0).normal(size=(6, 6))
+    Z[0, 3:] = 0.0
+    r = np.arange(1.0, 7.0)
+    solved, fallback, u = _solve6(Z, r)
+    assert solved and fallback
+    np.testing.assert_allclose(u, np.linalg.solve(Z, r), rtol=1e-12 * np.linalg.cond(Z))
+
+
+def test_singular_schur_complement_is_reported():
+    """B1 well conditioned, Z singular with S = 0 exactly (rows 3, 5 copies of rows 0, 4 scaled by 2 exactly,
+    chosen so that B2 B1^-1 A1 = A2 in exact arithmetic): the pivoted Gauss decides; it reports singular."""
+    Z = np.zeros((6, 6))
+    Z[0::2, 3:] = np.eye(3)  # B1 = I
+    Z[0::2, :3] = np.diag([1.0, 2.0, 4.0])  # A1
+    Z[1::2] = 2.0 * Z[0::2]  # A2 = 2 A1, B2 = 2 B1: S = A2 - B2 B1^-1 A1 = 0
+    solved, fallback, _ = _solve6(Z, np.ones(6))
+    assert fallback and not solved
+
+
+def _timed(method, lengths, X0):
+    Qc, Cs, a, b, L = C.batch_inputs(_Q, G.a, G.b, lengths)
+    out, work = np.empty(X0.shape[1]), np.empty(K.WORK_SIZE)
+    rows = []
+    for p in range(len(L)):
+        it, st_, _ = C.solve_one(C.M.METHOD_CODES[method], Qc, Cs[p], a, b, L[p], X0[p], 1e-4, 100, 1e6, out, work)
+        rows.append((it, st_, work[-1]))
+    return rows
+
+
+@njit
+def _step_at(a, b, C_, lengths, x, euler, work):
+    """The compiled Newton step at ``x`` (the driver's arithmetic): ``(dx, used_fallback)``."""
+    K._pack_joints(a, b, work)
+    K._pack_pose(C_, lengths, x, x.shape[0], work)
+    if euler:
+        K._euler_legs(work, K._X, K._F)
+        ok, fb = K._euler_newton_step(work)
+    else:
+        K._dq_legs(work, K._X, K._F, True)
+        ok, fb = K._dq_newton_step(work)
+    return work[K._DX : K._DX + x.shape[0]].copy(), ok, fb
+
+
+@pytest.mark.parametrize("method", ["newton_dq", "newton_euler"])
+def test_newton_steps_through_the_gauss_fallback_are_newton_steps(method):
+    """At every iterate of seeded far-guess runs whose 6 x 6 solve takes the pivoted fallback (B1 ill-conditioned),
+    the compiled step equals J(x)^-1 f(x) by LAPACK within the rounding of cond(J) (the runs themselves are
+    chaotic from 10 mm / 10 deg guesses, so whole trajectories are not compared). The sample is searched."""
+    euler = method == "newton_euler"
+    s = sample_poses(G, 200, chunk_rng(11, 0, 1), BOX, 12)
+    x0 = perturbed_guesses(s.P, s.R, np.random.default_rng(2), 10.0, 10.0)[0]
+    X0 = euler_guess_from_dual_quaternion(x0) if euler else x0
+    work, checked = np.empty(K.WORK_SIZE), 0
+    for p in range(len(X0)):
+        Q, Cv = quadratic_system(G, s.lengths[p])
+        _, _, its, _ = C.solve_traced(method, Q, Cv, G.a, G.b, s.lengths[p], X0[p], 1e-4, 30, 1e6)
+        for x in its[:-1]:
+            dx, ok, fb = _step_at(_A, _B, Cv, s.lengths[p], np.ascontiguousarray(x), euler, work)
+            if not (fb and ok):
+                continue
+            if euler:
+                J, f = euler_leg_jacobian(G, x), euler_leg_residual(G, s.lengths[p], x)
+            else:
+                J, f = jacobian(Q, x), residual(Q, Cv, x)
+            ref = np.linalg.solve(J, f)
+            err = np.linalg.norm(dx - ref) / np.linalg.norm(ref)
+            assert err <= 1e-13 * np.linalg.cond(J), (p, err, np.linalg.cond(J))
+            checked += 1
+    assert checked >= 3, checked
+
+
+def test_gimbal_lock_is_singular_in_both_backends():
+    """newton_euler started at beta = 90 deg - 1e-7 deg (|cos beta| < GIMBAL_LOCK_COS): status singular, 0 updates."""
+    from isolator.quaternion import dual_quaternion_from_pose
+
+    x0 = dual_quaternion_from_pose(
+        np.array([0.0, 0.0, 100.0]), rotation_from_euler([0.0, 89.9999999, 0.0], degrees=True)
+    )
+    for backend in ("numpy", "numba"):
+        for trace in (True, False):
+            r = forward_kinematics(G, PAPER_LENGTHS, x0, method="newton_euler", backend=backend, trace=trace)
+            assert (r.status, r.iterations) == ("singular", 0), (backend, trace)
+
+
+def test_sequence_restarts_from_its_own_guess_after_a_failed_pose():
+    """solve_sequence: pose 1 (unreachable lengths) fails, pose 2 then starts from X0[2], not from pose 1's answer."""
+    L = np.array([PAPER_LENGTHS, np.full(6, 50.0), PAPER_LENGTHS * 1.001])
+    X0 = np.repeat(paper_initial_guess()[None], 3, axis=0)
+    Qc, Cs, a, b, Lc = C.batch_inputs(_Q, G.a, G.b, L)
+    out, it = np.empty((3, 8)), np.zeros(3, np.int64)
+    st_, res = np.zeros(3, np.int64), np.zeros(3)
+    C.solve_sequence(0, Qc, Cs, a, b, Lc, X0, 1e-4, 100, 1e6, 1, 1e-12, out, it, st_, res)
+    assert STATUS_NAMES[st_[0]] == "converged" and STATUS_NAMES[st_[1]] != "converged"
+    single = np.empty(8)
+    it2, st2, r2 = C.solve_one(0, Qc, Cs[2], a, b, Lc[2], X0[2], 1e-4, 100, 1e6, single, np.empty(K.WORK_SIZE))
+    assert (it[2], st_[2], res[2]) == (it2, st2, r2)
+    np.testing.assert_array_equal(out[2], single)
+
+
 def test_fallback_count_is_returned_in_the_work_buffer():
     """The driver writes how many Newton steps took the Gauss fallback to work[-1] (the bench reports it)."""
     Qc, Cs, a, b, L = C.batch_inputs(_Q, G.a, G.b, PAPER_LENGTHS[None])
     out, work = np.empty(8), np.empty(K.WORK_SIZE)
     it, st_, _ = C.solve_one(0, Qc, Cs[0], a, b, L[0], paper_initial_guess(), 1e-4, 100, 1e6, out, work)
-    assert STATUS_NAMES[st_] == "converged" and 0 <= work[-1] <= it
+    assert STATUS_NAMES[st_] == "converged" and work[-1] == 0  # the paper case never needs it
+    s = sample_poses(G, 300, chunk_rng(11, 0, 1), BOX, 12)
+    x0 = perturbed_guesses(s.P, s.R, np.random.default_rng(2), 10.0, 10.0)[0]
+    rows = _timed("newton_dq", s.lengths, x0)
+    assert all(0 <= fb <= it for it, _, fb in rows) and any(fb > 0 for _, _, fb in rows)

@@ -52,7 +52,6 @@ from .kernels import (  # noqa: F401 (re-exported: the driver's buffer layout an
     _dq_newton_step,
     _euler_legs,
     _euler_newton_step,
-    _gauss_inverse,
     _gauss_inverse_flat,
     _max_abs,
     _pack_joints,

@@ -19,7 +19,14 @@ from ..geometry import Geometry
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["euler_rotation_derivatives", "euler_leg_residual", "euler_leg_jacobian"]
+__all__ = ["GIMBAL_LOCK_COS", "euler_rotation_derivatives", "euler_leg_residual", "euler_leg_jacobian"]
+
+#: Gimbal lock of Eq. 17's angles: at ``|cos(beta)| <= GIMBAL_LOCK_COS`` the Euler rates of a rotation are
+#: undefined (the map ``T`` from rates to angular velocity has condition number ~1 / |cos(beta)|, 1e8
+#: here), so Newton on the rotation-matrix model stops there with status ``singular`` in both backends
+#: (:class:`isolator.fk.reference.NewtonEuler`, :func:`isolator.fk.kernels._euler_newton_step`) instead of
+#: taking a step of ~1e8 rad.
+GIMBAL_LOCK_COS = 1e-8
 
 
 def euler_rotation_derivatives(angles: ArrayLike) -> tuple[FloatArray, FloatArray]:

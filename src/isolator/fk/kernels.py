@@ -39,10 +39,12 @@ import numpy as np
 from numba import njit, types
 from numba.extending import intrinsic
 
+from .euler import GIMBAL_LOCK_COS
+
 __all__ = ["WORK_SIZE", "SCHUR_MIN_RATIO", "dq_residual_jacobian", "euler_residual_jacobian"]
 
-#: Compiler options of every kernel: NumPy's error model (1/0 = inf, no exception) and FMA
-#: contraction as the only fast-math flag (``nnan``/``ninf`` would remove the NaN guards).
+#: Compiler options of every kernel: NumPy's error model (1/0 = inf, no exception), no fast-math flag
+#: (FMAs are explicit, :func:`_fma`; ``nnan``/``ninf`` would remove the NaN guards).
 _JIT = {"cache": True, "error_model": "numpy"}
 _INLINE = dict(_JIT, inline="always")
 
@@ -176,8 +178,9 @@ def _pack_pose(C, lengths, x0, n, w):  # type: ignore[no-untyped-def]
 # ---------------------------------------------------------------------------------------------
 @njit(**_INLINE)
 def _dq_legs(w, ox, of, grad):  # type: ignore[no-untyped-def]
-    """``f(x)`` (8) at ``w[of:]`` from ``x`` at ``w[ox:]``; the leg vectors ``w_i`` to ``_LW`` and, with
-    ``grad``, ``df_i/dq_r`` to ``_LG``. Returns ``max|f|`` (NaN-propagating)."""
+    """``f(x)`` (8) of Eq. 32 at ``w[of:]`` from ``x`` at ``w[ox:]`` through the leg vectors of the closure
+    (Eq. 25) ``w_i`` (to ``_LW``) and, with ``grad``, ``df_i/dq_r`` to ``_LG``. Returns ``max|f|``
+    (NaN-propagating)."""
     r1, r2, r3, r0 = w[ox], w[ox + 1], w[ox + 2], w[ox + 3]
     d1, d2, d3, d0 = w[ox + 4], w[ox + 5], w[ox + 6], w[ox + 7]
     n2 = (r1 * r1 + r2 * r2) + (r3 * r3 + r0 * r0)
@@ -245,12 +248,12 @@ def _adj3(w, om, oa):  # type: ignore[no-untyped-def]
 
 @njit(**_INLINE)
 def _well_conditioned3(w, om, det):  # type: ignore[no-untyped-def]
-    """Hadamard test of the 3 x 3 ``w[om:om+9]`` with determinant ``det``: ``|det| >= SCHUR_MIN_RATIO *
-    prod(row norms)``, squared (no square roots); False for NaN."""
+    """Hadamard test of the 3 x 3 ``w[om:om+9]`` with determinant ``det``: ``|det| > SCHUR_MIN_RATIO *
+    prod(row norms)``, squared (no square roots); False for NaN and for a zero row or determinant."""
     n0 = w[om] * w[om] + w[om + 1] * w[om + 1] + w[om + 2] * w[om + 2]
     n1 = w[om + 3] * w[om + 3] + w[om + 4] * w[om + 4] + w[om + 5] * w[om + 5]
     n2 = w[om + 6] * w[om + 6] + w[om + 7] * w[om + 7] + w[om + 8] * w[om + 8]
-    return det * det >= (SCHUR_MIN_RATIO * SCHUR_MIN_RATIO) * (n0 * n1 * n2)
+    return det * det > (SCHUR_MIN_RATIO * SCHUR_MIN_RATIO) * (n0 * n1 * n2)
 
 
 @njit(**_INLINE)
@@ -298,7 +301,8 @@ def _gauss6(w):  # type: ignore[no-untyped-def]
 
 @njit(**_INLINE)
 def _solve6(w):  # type: ignore[no-untyped-def]
-    r"""Solve the 6 x 6 ``Z u = r`` (``Z`` at ``_Z``, column-major, ``r`` at ``_ZR``, ``u`` to ``_ZU``).
+    r"""Solve the 6 x 6 ``Z u = r`` of a Newton step (Eq. 33; ``Z`` at ``_Z``, column-major, ``r`` at ``_ZR``,
+    ``u`` to ``_ZU``).
 
     With ``Z = [[A1, B1], [A2, B2]]`` (3 x 3 blocks; block row 1 is rows 0, 2, 4 -- one leg of each
     pair of a hexapod, three well-spread directions -- block row 2 rows 1, 3, 5; the callers put the
@@ -330,7 +334,7 @@ def _solve6(w):  # type: ignore[no-untyped-def]
             )
         w[_ZU + i] = _dot3(-b0, w[_ZU + 3], -b1, w[_ZU + 4], -b2, w[_ZU + 5], det1 * w[_ZR + 2 * i + 1])
     det2 = _adj3(w, s, s + 9)
-    if not (det2 != 0.0 and np.isfinite(det2)):  # S exactly singular: let pivoting decide, as LAPACK would
+    if not (det2 != 0.0 and np.isfinite(det2)):  # S exactly singular: let the pivoted Gauss decide
         return _gauss6(w), True
     inv2 = 1.0 / det2
     inv1 = 1.0 / det1
@@ -383,20 +387,6 @@ def _gauss_inverse_flat(w, oa, oi):  # type: ignore[no-untyped-def]
                         w[oa + 8 * i + j] -= li * w[oa + 8 * k + j]
                         w[oi + 8 * i + j] -= li * w[oi + 8 * k + j]
     return True
-
-
-@njit(cache=True, error_model="numpy")
-def _gauss_inverse(A, Ainv):  # type: ignore[no-untyped-def]
-    """``Ainv <- A^{-1}`` for an 8 x 8 array (``A`` destroyed): :func:`_gauss_inverse_flat` on a copy."""
-    t = np.empty(128)
-    for i in range(8):
-        for j in range(8):
-            t[8 * i + j] = A[i, j]
-    ok = _gauss_inverse_flat(t, 0, 64)
-    for i in range(8):
-        for j in range(8):
-            Ainv[i, j] = t[64 + 8 * i + j]
-    return ok
 
 
 # ---------------------------------------------------------------------------------------------
@@ -502,7 +492,7 @@ def _euler_legs(w, oy, of):  # type: ignore[no-untyped-def]
 
 @njit(**_INLINE)
 def _euler_newton_step(w):  # type: ignore[no-untyped-def]
-    r"""``dy = J(y)^{-1} f(y)`` to ``_DX`` for the rotation-matrix model, from :func:`_euler_legs` at ``y``.
+    r"""``dy = J(y)^{-1} f(y)`` to ``_DX`` for the rotation-matrix model (Eq. 46), from :func:`_euler_legs` at ``y``.
 
     ``J = [2 V | 2 M T]`` (``dR/d theta_j a = omega_j x R a`` with ``omega = T theta'``, ``T`` of
     Eq. 17's ``R = R_z(gamma) R_y(beta) R_x(alpha)``): solve ``[M | V] (d phi, dP) = f / 2`` (set up by
@@ -511,7 +501,7 @@ def _euler_newton_step(w):  # type: ignore[no-untyped-def]
     """
     solved, fallback = _solve6(w)
     sb, cb, sg, cg = w[_TR + 2], w[_TR + 3], w[_TR + 4], w[_TR + 5]
-    if not solved or cb == 0.0:  # T is singular at beta = +-90 deg (gimbal lock)
+    if not solved or abs(cb) <= GIMBAL_LOCK_COS:  # T is singular at beta = +-90 deg (gimbal lock)
         return False, fallback
     wx, wy, wz = w[_ZU], w[_ZU + 1], w[_ZU + 2]
     da = _fma(cg, wx, sg * wy) * w[_TR + 6]

@@ -33,7 +33,7 @@ from ..geometry import Geometry, load_geometry
 from ..model.quadratic import jacobian, quadratic_system, residual
 from ..quaternion import dual_quaternion_from_pose, euler_from_rotation, pose_from_dual_quaternion, rotation_from_euler
 from . import methods as M
-from .euler import euler_leg_jacobian, euler_leg_residual
+from .euler import GIMBAL_LOCK_COS, euler_leg_jacobian, euler_leg_residual
 from .result import FKResult, Problem, TerminationCondition, finish, pose_errors
 
 FloatArray = NDArray[np.float64]
@@ -204,6 +204,11 @@ class NewtonEuler(_Newton):
 
     def __init__(self, geometry: Geometry) -> None:
         super().__init__(lambda y: euler_leg_jacobian(geometry, y))
+
+    def step(self, k: int, x: FloatArray, f: FloatArray) -> FloatArray:
+        if abs(math.cos(x[4])) <= GIMBAL_LOCK_COS:  # Euler rates undefined (isolator.fk.euler)
+            raise np.linalg.LinAlgError("gimbal lock")
+        return super().step(k, x, f)
 
 
 class BroydenPaper(Update):

@@ -136,10 +136,11 @@ def time_solves(method, Q, Cs, a, b, L, X0, f_tol, max_iter, x_max, warmup, repe
     method : int
         Code of :data:`METHOD_CODES`.
     Q : ndarray (8, 8, 8)
+        Not read (the kernels use the leg vectors); kept so every consumer passes :func:`batch_inputs`' tuple.
     Cs : ndarray (n, 8)
         ``C`` of each pose (dual-quaternion methods).
     a, b : ndarray (6, 3)
-        Joints, mm (``newton_euler``).
+        Joints, mm (packed once, every method).
     L : ndarray (n, 6)
         Leg lengths, mm (``newton_euler``).
     X0 : ndarray (n, m)
@@ -196,12 +197,7 @@ def time_spin(n, repeats, sink):
 # ---------------------------------------------------------------------------------------------
 # operation counts of one update (the arithmetic limit beside the measured time)
 # ---------------------------------------------------------------------------------------------
-def _gauss_jordan_flops(n: int) -> int:
-    """Flops of the Gauss-Jordan inverse of :func:`isolator.fk.compiled._gauss_inverse_flat` (dense, no zero skipping)."""
-    return n * (1 + 2 * n + (n - 1) * 4 * n)
-
-
-#: Flops of :func:`isolator.fk.compiled._solve6` on its Schur route (adjugates, the Hadamard test, the
+#: Flops of :func:`isolator.fk.kernels._solve6` on its Schur route (adjugates, the Hadamard test, the
 #: scaled Schur complement, two reciprocals, the two back-substitutions).
 SOLVE6_FLOPS = 283
 
@@ -214,7 +210,7 @@ def flops_per_iteration(method: str) -> dict[str, int]:
     """Floating-point operations of one update of the compiled driver, by part (``+ - * /`` and ``sqrt``
     count 1 each, a fused multiply-add 2).
 
-    Counted from the code of :mod:`isolator.fk.compiled` for the six real legs (the two padding lanes
+    Counted from the code of :mod:`isolator.fk.kernels` and the driver for the six real legs (the two padding lanes
     the SIMD loops also compute are not counted); ``tests/fk/test_timer.py`` re-counts every total and
     the leg and solve parts by running the kernels' Python source on a counting float.
 
@@ -227,7 +223,7 @@ def flops_per_iteration(method: str) -> dict[str, int]:
     -------
     dict
         Parts and ``total``; ``broyden`` is counted for a rank-one update (a restart instead costs the
-        gradients, the 8 x 8 Jacobian and ``gauss_jordan_inverse``), ``broyden_paper`` for an update
+        gradients, the 8 x 8 Jacobian and its Gauss-Jordan inverse), ``broyden_paper`` for an update
         ``k >= 1`` (update 0 has no inverse update), and ``newton_euler`` counts its 6 sin/cos
         separately (``transcendentals``, not in ``total``).
 
