@@ -95,7 +95,7 @@ def counting() -> Iterator[list[int]]:
     saved = []
     try:
         for mod in (K, C):
-            patch = {k: v.py_func for k, v in vars(mod).items() if hasattr(v, "py_func") and k.startswith("_")}
+            patch = {k: v.py_func for k, v in vars(mod).items() if hasattr(v, "py_func")}
             patch.update(_fma=_fma, np=_NumPy(), _LANES=6)
             for k, v in patch.items():
                 saved.append((mod, k, vars(mod).get(k, missing)))

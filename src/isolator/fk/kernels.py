@@ -449,6 +449,17 @@ def _dq_newton_step(w):  # type: ignore[no-untyped-def]
 
 
 @njit(**_INLINE)
+def rotation_eq17(sa, ca, sb, cb, sg, cg):  # type: ignore[no-untyped-def]
+    """The nine entries (row-major) of ``R = R_z(gamma) R_y(beta) R_x(alpha)`` of Eq. 17 from the sines and
+    cosines of ``(alpha, beta, gamma)``: the compiled twin of :func:`isolator.quaternion.rotation_from_euler`."""
+    return (
+        cb * cg, sa * sb * cg - ca * sg, ca * sb * cg + sa * sg,
+        cb * sg, ca * cg + sa * sb * sg, -sa * cg + ca * sb * sg,
+        -sb, sa * cb, ca * cb,
+    )  # fmt: skip
+
+
+@njit(**_INLINE)
 def _euler_legs(w, oy, of):  # type: ignore[no-untyped-def]
     """Residuals ``|P + R a_i - b_i|^2 - l_i^2`` (Eq. 46, ``R`` by Eq. 17) at ``y = w[oy:oy+6]`` to
     ``w[of:]``; the Newton system ``[m_i | v_i] u = f_i / 2`` (``m_i = R a_i x v_i``, half the rows of
@@ -460,15 +471,7 @@ def _euler_legs(w, oy, of):  # type: ignore[no-untyped-def]
     sg, cg = np.sin(w[oy + 5]), np.cos(w[oy + 5])
     w[_TR], w[_TR + 1], w[_TR + 2], w[_TR + 3], w[_TR + 4], w[_TR + 5] = sa, ca, sb, cb, sg, cg
     w[_TR + 6] = 1.0 / cb  # off the dependency chain of the step
-    R00 = cb * cg
-    R01 = sa * sb * cg - ca * sg
-    R02 = ca * sb * cg + sa * sg
-    R10 = cb * sg
-    R11 = ca * cg + sa * sb * sg
-    R12 = -sa * cg + ca * sb * sg
-    R20 = -sb
-    R21 = sa * cb
-    R22 = ca * cb
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = rotation_eq17(sa, ca, sb, cb, sg, cg)
     for i in range(_LANES):
         a0, a1, a2 = w[_A + i], w[_A + 8 + i], w[_A + 16 + i]
         e0 = _dot3(R00, a0, R01, a1, R02, a2, 0.0)

@@ -34,6 +34,7 @@ from . import methods as M
 from .certificate import Certificate, _row_scale, _scaled_q, certificate_message
 from .certificate_kernel import WORK_ROWS, kantorovich_one
 from .compiled import WORK_SIZE, _solve_opts
+from .kernels import rotation_eq17
 from .result import FKResult, Problem, TerminationCondition, finish, outcome_message
 
 __all__ = ["lean_kernel", "run_lean", "OUT_SIZE"]
@@ -129,9 +130,9 @@ def euler_pose(y, P, R, x):  # type: ignore[no-untyped-def]
     sa, ca = np.sin(y[3]), np.cos(y[3])
     sb, cb = np.sin(y[4]), np.cos(y[4])
     sg, cg = np.sin(y[5]), np.cos(y[5])
-    R[0, 0], R[0, 1], R[0, 2] = cb * cg, sa * sb * cg - ca * sg, ca * sb * cg + sa * sg
-    R[1, 0], R[1, 1], R[1, 2] = cb * sg, ca * cg + sa * sb * sg, -sa * cg + ca * sb * sg
-    R[2, 0], R[2, 1], R[2, 2] = -sb, sa * cb, ca * cb
+    R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2], R[2, 0], R[2, 1], R[2, 2] = rotation_eq17(
+        sa, ca, sb, cb, sg, cg
+    )
     P[0], P[1], P[2] = y[0], y[1], y[2]
     tr = R[0, 0] + R[1, 1] + R[2, 2]
     k, best = 3, tr
