@@ -97,7 +97,7 @@ lock:
 # Benchmarks (not tests): every bench/*.py writes results/bench/<name>.json and prints a table.
 bench: $(STAMP)
 	@mkdir -p results/bench
-	$(SNAKEMAKE) -q results/singularity/polynomials_paper_table.json  # the grid benchmark evaluates these
+	$(SNAKEMAKE) results/singularity/polynomials_paper_table.json  # the grid benchmark evaluates these
 	@set -e; for f in bench/*.py; do echo "== $$f"; $(PY) $$f; done
 
 clean:
