@@ -149,6 +149,11 @@ sections:
           - path: results/timing/ratios.csv
             caption: Pairwise time ratios over all sampled poses (results/timing/ratios.csv)
             where: {bin: [all], subset: [all]}
+          - path: results/timing/tracking.csv
+            caption: >-
+              A controller's case, beyond the paper: FK along a smooth path sampled at 1 kHz, each solve
+              warm-started from the previous answer (results/timing/tracking.csv)
+            columns: [method, poses, rate_hz, converged_share, on_path_share, updates_mean, updates_max, time_median_ns, time_api_us]
         notes:
           - >-
             The paper has no timing figure; it prints times (0.004 ms, 0.0312 ms, 0.0156 ms) measured in
