@@ -257,6 +257,20 @@ def _well_conditioned3(w, om, det):  # type: ignore[no-untyped-def]
 
 
 @njit(**_INLINE)
+def _pivot_row(w, o, stride, k, n):  # type: ignore[no-untyped-def]
+    """Partial pivoting in column ``k`` of the row-major matrix at ``w[o:]`` (row ``stride``): the row
+    ``p >= k`` of the largest ``|A[p, k]|`` (the first of equals, as LAPACK's getrf); -1 if it is 0 or NaN."""
+    p = k
+    m = abs(w[o + stride * k + k])
+    for i in range(k + 1, n):
+        a = abs(w[o + stride * i + k])
+        if a > m:
+            m = a
+            p = i
+    return p if m > 0.0 else -1
+
+
+@njit(**_INLINE)
 def _gauss6(w):  # type: ignore[no-untyped-def]
     """Partial-pivoting Gauss on the 6 x 6 ``Z`` (``_Z``) with right-hand side ``_ZR`` (both copied,
     row-major, to ``_GA``); the solution to ``_ZU``. False for an exactly zero (or NaN) pivot (LAPACK
@@ -268,14 +282,8 @@ def _gauss6(w):  # type: ignore[no-untyped-def]
             w[g + 6 * i + j] = w[_Z + 8 * j + i]
         w[g + 36 + i] = w[_ZR + i]
     for k in range(n):
-        p = k
-        m = abs(w[g + 6 * k + k])
-        for i in range(k + 1, n):
-            a = abs(w[g + 6 * i + k])
-            if a > m:
-                m = a
-                p = i
-        if not (m > 0.0):
+        p = _pivot_row(w, g, 6, k, n)
+        if p < 0:
             return False
         if p != k:
             for j in range(k, n):
@@ -358,14 +366,8 @@ def _gauss_inverse_flat(w, oa, oi):  # type: ignore[no-untyped-def]
         for j in range(n):
             w[oi + 8 * i + j] = 1.0 if i == j else 0.0
     for k in range(n):
-        p = k
-        m = abs(w[oa + 8 * k + k])
-        for i in range(k + 1, n):
-            a = abs(w[oa + 8 * i + k])
-            if a > m:
-                m = a
-                p = i
-        if not (m > 0.0):
+        p = _pivot_row(w, oa, 8, k, n)
+        if p < 0:
             return False
         if p != k:
             for j in range(n):
