@@ -29,7 +29,7 @@ from numba import njit, prange
 from numpy.typing import ArrayLike, NDArray
 
 from . import methods as M
-from .kernels import (  # noqa: F401 (re-exported: the driver's buffer layout and kernels)
+from .kernels import (
     _CC,
     _DX,
     _F,
@@ -38,13 +38,11 @@ from .kernels import (  # noqa: F401 (re-exported: the driver's buffer layout an
     _INLINE,
     _J,
     _JIT,
-    _LANES,
     _U,
     _W,
     _X,
     _XN,
     _XP,
-    SCHUR_MIN_RATIO,
     WORK_SIZE,
     _copy,
     _dq_jacobian,
@@ -56,17 +54,12 @@ from .kernels import (  # noqa: F401 (re-exported: the driver's buffer layout an
     _max_abs,
     _pack_joints,
     _pack_pose,
-    dq_residual_jacobian,
-    euler_residual_jacobian,
 )
 
 FloatArray = NDArray[np.float64]
 
 __all__ = [
     "WORK_SIZE",
-    "SCHUR_MIN_RATIO",
-    "dq_residual_jacobian",
-    "euler_residual_jacobian",
     "batch_inputs",
     "solve_one",
     "solve_batch",

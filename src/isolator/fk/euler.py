@@ -4,7 +4,7 @@ Unknowns ``y = (P_x, P_y, P_z, alpha, beta, gamma)`` (mm, radians), ``R`` by Eq.
 ``f_i(y) = |P + R a_i - b_i|^2 - l_i^2`` (Eq. 46). The reference update rule
 :class:`isolator.fk.reference.NewtonEuler` uses these; the compiled driver computes the same rows
 through the angular velocity (``J = [2 v_i | 2 (R a_i x v_i)^T T]``,
-:func:`isolator.fk.compiled.euler_residual_jacobian`), checked against them and iterate by iterate.
+:func:`isolator.fk.kernels.euler_residual_jacobian`), checked against them and iterate by iterate.
 Conventions are in ``docs/equations.md``.
 """
 

@@ -32,7 +32,8 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 from numpy.typing import NDArray
 
-from .compiled import WORK_SIZE, _pack_joints, batch_inputs, solve_batch, solve_packed
+from .compiled import WORK_SIZE, batch_inputs, solve_batch, solve_packed
+from .kernels import _pack_joints
 from .methods import COMPILED_METHODS, METHOD_CODES, REGISTRY
 
 FloatArray = NDArray[np.float64]
@@ -201,7 +202,7 @@ def time_spin(n, repeats, sink):
 #: scaled Schur complement, two reciprocals, the two back-substitutions).
 SOLVE6_FLOPS = 283
 
-#: Flops of :func:`isolator.fk.compiled._dq_legs` over the six legs: without / with the gradients.
+#: Flops of :func:`isolator.fk.kernels._dq_legs` over the six legs: without / with the gradients.
 DQ_F_FLOPS = 243
 DQ_F_GRAD_FLOPS = 435
 
